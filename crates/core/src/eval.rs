@@ -1,0 +1,294 @@
+//! CPU interpreter of a [`Program`]: distances, colours and gradients.
+//!
+//! The interpreter runs `N` points in lock step (lanes), so one source serves single points
+//! (`N = 1`), the four samples of a gradient (`N = 4`) and batches. Gradients are central
+//! differences on a tetrahedron of four samples (the four lanes of one run), documented at
+//! [`Evaluator::gradient`].
+
+use crate::brush::{
+    box_distance, capsule_distance, cone_distance, cylinder_distance, ellipsoid_distance,
+    rounded_box_distance, sphere_distance, torus_distance,
+};
+use crate::ir::{Op, Program};
+use glam::{Mat3, Vec3};
+
+/// Reusable stacks for evaluating one program on `N` points at a time.
+pub struct Evaluator<'a, const N: usize> {
+    program: &'a Program,
+    points: Vec<[Vec3; N]>,
+    scales: Vec<[f32; N]>,
+    dists: Vec<[f32; N]>,
+    colors: Vec<[Vec3; N]>,
+    /// Number of lane-evaluations run so far (a run of `N` lanes counts `N`).
+    pub evaluations: u64,
+}
+
+/// The four tetrahedron directions of the gradient stencil.
+const TETRAHEDRON: [Vec3; 4] = [
+    Vec3::new(1.0, -1.0, -1.0),
+    Vec3::new(-1.0, -1.0, 1.0),
+    Vec3::new(-1.0, 1.0, -1.0),
+    Vec3::new(1.0, 1.0, 1.0),
+];
+
+impl Program {
+    /// An evaluator of this program on `N` lanes.
+    pub fn evaluator<const N: usize>(&self) -> Evaluator<'_, N> {
+        Evaluator {
+            program: self,
+            points: vec![[Vec3::ZERO; N]; self.point_depth.max(1)],
+            scales: vec![[1.0; N]; self.point_depth.max(1)],
+            dists: vec![[0.0; N]; self.value_depth.max(1)],
+            colors: vec![[Vec3::ZERO; N]; self.value_depth.max(1)],
+            evaluations: 0,
+        }
+    }
+
+    /// Distance at one point (allocates an evaluator: for loops, keep one with [`Program::evaluator`]).
+    pub fn distance(&self, p: Vec3) -> f32 {
+        self.evaluator::<1>().distance(p)
+    }
+
+    /// Distance and colour at one point (allocates an evaluator).
+    pub fn distance_color(&self, p: Vec3) -> (f32, Vec3) {
+        self.evaluator::<1>().distance_color(p)
+    }
+}
+
+impl<const N: usize> Evaluator<'_, N> {
+    /// Distances and (when `COLOR`) colours at `N` points.
+    pub fn run<const COLOR: bool>(&mut self, input: [Vec3; N]) -> ([f32; N], [Vec3; N]) {
+        let program = self.program;
+        let consts = program.consts.as_slice();
+        let mut p = input;
+        let mut scale = [1.0f32; N];
+        let mut pd = 0usize;
+        let mut vd = 0usize;
+        self.evaluations += N as u64;
+
+        for ins in &program.instrs {
+            let k = &consts[ins.offset as usize..];
+            let color = || Vec3::new(k[0], k[1], k[2]);
+            macro_rules! push_primitive {
+                ($f:expr) => {{
+                    let f = $f;
+                    let out = &mut self.dists[vd];
+                    for l in 0..N {
+                        out[l] = f(p[l]) * scale[l];
+                    }
+                    if COLOR {
+                        self.colors[vd] = [color(); N];
+                    }
+                    vd += 1;
+                }};
+            }
+            macro_rules! binary {
+                ($f:expr) => {{
+                    vd -= 1;
+                    let f = $f;
+                    let (lower, upper) = self.dists.split_at_mut(vd);
+                    let (a, b) = (&mut lower[vd - 1], &upper[0]);
+                    let (ca, cb) = if COLOR {
+                        let (cl, cu) = self.colors.split_at_mut(vd);
+                        (Some(&mut cl[vd - 1]), Some(&cu[0]))
+                    } else {
+                        (None, None)
+                    };
+                    // `f` returns the distance and the weight of `a`'s colour.
+                    let mut wa = [0.0f32; N];
+                    for l in 0..N {
+                        let (d, w) = f(a[l], b[l]);
+                        a[l] = d;
+                        wa[l] = w;
+                    }
+                    if let (Some(ca), Some(cb)) = (ca, cb) {
+                        for l in 0..N {
+                            ca[l] = cb[l].lerp(ca[l], wa[l]);
+                        }
+                    }
+                }};
+            }
+            match ins.op {
+                Op::PushTransform => {
+                    let m = Mat3::from_cols_slice(&k[0..9]);
+                    let t = Vec3::new(k[9], k[10], k[11]);
+                    let s = k[12];
+                    self.points[pd] = p;
+                    self.scales[pd] = scale;
+                    pd += 1;
+                    for l in 0..N {
+                        p[l] = m * (p[l] - t);
+                        scale[l] *= s;
+                    }
+                }
+                Op::PopPoint => {
+                    pd -= 1;
+                    p = self.points[pd];
+                    scale = self.scales[pd];
+                }
+                Op::RepeatBegin => {
+                    let period = Vec3::new(k[0], k[1], k[2]);
+                    let count = Vec3::new(k[3], k[4], k[5]);
+                    let gap = k[6];
+                    let all_center = Vec3::new(k[7], k[8], k[9]);
+                    let all_half = Vec3::new(k[10], k[11], k[12]);
+                    self.points[pd] = p;
+                    self.scales[pd] = scale;
+                    pd += 1;
+                    let out = &mut self.dists[vd];
+                    for l in 0..N {
+                        let cell = (p[l] / period).round().clamp(-count, count);
+                        let q = p[l] - period * cell;
+                        let mut bound = f32::INFINITY;
+                        for axis in 0..3 {
+                            let half = period[axis] * 0.5;
+                            if cell[axis] < count[axis] {
+                                bound = bound.min(half - q[axis]);
+                            }
+                            if cell[axis] > -count[axis] {
+                                bound = bound.min(q[axis] + half);
+                            }
+                        }
+                        // Every copy lies in the box of all copies, so the distance to that box
+                        // bounds the distance to the other copies too.
+                        let to_all = box_distance(p[l] - all_center, all_half).max(0.0);
+                        out[l] = (bound + gap).max(to_all) * scale[l];
+                        p[l] = q;
+                    }
+                    vd += 1;
+                }
+                Op::RepeatEnd => {
+                    pd -= 1;
+                    p = self.points[pd];
+                    scale = self.scales[pd];
+                    vd -= 1;
+                    let d = self.dists[vd];
+                    let bound = &mut self.dists[vd - 1];
+                    for l in 0..N {
+                        bound[l] = d[l].min(bound[l]);
+                    }
+                    if COLOR {
+                        self.colors[vd - 1] = self.colors[vd];
+                    }
+                }
+                Op::Sphere => push_primitive!(|q: Vec3| sphere_distance(q, k[3])),
+                Op::Box => push_primitive!(|q: Vec3| box_distance(q, Vec3::new(k[3], k[4], k[5]))),
+                Op::RoundedBox => push_primitive!(|q: Vec3| rounded_box_distance(
+                    q,
+                    Vec3::new(k[3], k[4], k[5]),
+                    k[6]
+                )),
+                Op::Capsule => push_primitive!(|q: Vec3| capsule_distance(
+                    q,
+                    Vec3::new(k[3], k[4], k[5]),
+                    Vec3::new(k[6], k[7], k[8]),
+                    k[9]
+                )),
+                Op::Cylinder => push_primitive!(|q: Vec3| cylinder_distance(q, k[3], k[4])),
+                Op::Cone => push_primitive!(|q: Vec3| cone_distance(q, k[3], k[4], k[5])),
+                Op::Torus => push_primitive!(|q: Vec3| torus_distance(q, k[3], k[4])),
+                Op::Ellipsoid => {
+                    push_primitive!(|q: Vec3| ellipsoid_distance(q, Vec3::new(k[3], k[4], k[5])))
+                }
+                Op::Plane => push_primitive!(|q: Vec3| q.y),
+                Op::Union => binary!(|a: f32, b: f32| if a <= b { (a, 1.0) } else { (b, 0.0) }),
+                Op::Intersect => binary!(|a: f32, b: f32| if a >= b { (a, 1.0) } else { (b, 0.0) }),
+                Op::Subtract => binary!(|a: f32, b: f32| if a >= -b { (a, 1.0) } else { (-b, 0.0) }),
+                Op::SmoothUnion => {
+                    let kk = k[0];
+                    binary!(|a: f32, b: f32| {
+                        let h = (0.5 + 0.5 * (b - a) / kk).clamp(0.0, 1.0);
+                        (b + (a - b) * h - kk * h * (1.0 - h), h)
+                    })
+                }
+                Op::SmoothIntersect => {
+                    let kk = k[0];
+                    binary!(|a: f32, b: f32| {
+                        let h = (0.5 - 0.5 * (b - a) / kk).clamp(0.0, 1.0);
+                        (b + (a - b) * h + kk * h * (1.0 - h), h)
+                    })
+                }
+                Op::SmoothSubtract => {
+                    let kk = k[0];
+                    binary!(|a: f32, b: f32| {
+                        let nb = -b;
+                        let h = (0.5 - 0.5 * (nb - a) / kk).clamp(0.0, 1.0);
+                        (nb + (a - nb) * h + kk * h * (1.0 - h), h)
+                    })
+                }
+                Op::Displace => {
+                    let octaves = k[0] as usize;
+                    let out = &mut self.dists[vd - 1];
+                    for o in 0..octaves {
+                        let c = &k[1 + 14 * o..];
+                        let amplitude = c[0];
+                        let frequency = c[1];
+                        let rotation = Mat3::from_cols_slice(&c[2..11]);
+                        let phase = Vec3::new(c[11], c[12], c[13]);
+                        for l in 0..N {
+                            let q = rotation * p[l] * frequency + phase;
+                            out[l] += amplitude * q.x.sin() * q.y.sin() * q.z.sin();
+                        }
+                    }
+                }
+                Op::Shell => {
+                    let out = &mut self.dists[vd - 1];
+                    for d in out.iter_mut() {
+                        *d = d.abs() - k[0];
+                    }
+                }
+            }
+        }
+        debug_assert_eq!(vd, 1, "a program leaves exactly one value");
+        (self.dists[0], self.colors[0])
+    }
+
+    /// Distances at `N` points.
+    #[inline]
+    pub fn distances(&mut self, points: [Vec3; N]) -> [f32; N] {
+        self.run::<false>(points).0
+    }
+}
+
+impl Evaluator<'_, 1> {
+    /// Distance at `p`.
+    #[inline]
+    pub fn distance(&mut self, p: Vec3) -> f32 {
+        self.run::<false>([p]).0[0]
+    }
+
+    /// Distance and colour at `p`.
+    #[inline]
+    pub fn distance_color(&mut self, p: Vec3) -> (f32, Vec3) {
+        let (d, c) = self.run::<true>([p]);
+        (d[0], c[0])
+    }
+}
+
+impl Evaluator<'_, 4> {
+    /// Gradient of the field at `p` by central differences on a tetrahedron of step `h`.
+    ///
+    /// `Σᵢ eᵢ S(p + h eᵢ) / (4h)` over the four corners `eᵢ` of a tetrahedron inscribed in the
+    /// cube [−1, 1]³ equals ∇S(p) up to O(h²); one run of four lanes evaluates all four samples.
+    pub fn gradient(&mut self, p: Vec3, h: f32) -> Vec3 {
+        let d = self.distances(TETRAHEDRON.map(|e| p + e * h));
+        (0..4).fold(Vec3::ZERO, |g, i| g + TETRAHEDRON[i] * d[i]) / (4.0 * h)
+    }
+}
+
+/// Batch evaluation of any number of points, `LANES` at a time.
+pub fn distances_batch(program: &Program, points: &[Vec3], out: &mut [f32]) {
+    const LANES: usize = 16;
+    let mut eval = program.evaluator::<LANES>();
+    let mut chunks = points.chunks_exact(LANES);
+    let mut outs = out.chunks_exact_mut(LANES);
+    for (pts, dst) in (&mut chunks).zip(&mut outs) {
+        let arr: [Vec3; LANES] = std::array::from_fn(|i| pts[i]);
+        dst.copy_from_slice(&eval.distances(arr));
+    }
+    let rest = chunks.remainder();
+    let mut single = program.evaluator::<1>();
+    for (p, d) in rest.iter().zip(outs.into_remainder()) {
+        *d = single.distance(*p);
+    }
+}

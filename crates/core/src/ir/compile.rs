@@ -1,0 +1,278 @@
+//! Compiles a list of brushes into a [`Program`], proving its bounds and Lipschitz bound on the way.
+
+use super::{Instr, MAX_STACK_DEPTH, Op, Program};
+use crate::bounds::Aabb;
+use crate::brush::{Brush, CsgOp, Shape};
+use crate::noise;
+use crate::validate::{FieldPath, ValidationError};
+use glam::Vec3;
+
+/// Why a brush list could not compile.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CompileError {
+    /// A value that passes field checks but breaks a rule of the whole (overlapping repeats,
+    /// too deep a nesting).
+    #[error(transparent)]
+    Invalid(#[from] ValidationError),
+}
+
+/// What the compiler knows about a compiled node.
+struct NodeInfo {
+    /// Bounds in the parent's frame.
+    bounds: Aabb,
+    /// Lipschitz bound of the node's world-unit distance as a function of the world point.
+    lipschitz: f32,
+}
+
+struct Compiler {
+    instrs: Vec<Instr>,
+    consts: Vec<f32>,
+    point_depth: usize,
+    value_depth: usize,
+    max_point_depth: usize,
+    max_value_depth: usize,
+}
+
+/// Compiles `brushes` (joined in order) into a flat program. `path` names the list for errors.
+pub fn compile_brushes(brushes: &[Brush], path: &FieldPath) -> Result<Program, CompileError> {
+    let mut c = Compiler {
+        instrs: Vec::new(),
+        consts: Vec::new(),
+        point_depth: 0,
+        value_depth: 0,
+        max_point_depth: 0,
+        max_value_depth: 0,
+    };
+    let info = c.list(brushes, 1.0, path)?;
+    debug_assert_eq!(c.value_depth, 1);
+    Ok(Program {
+        instrs: c.instrs,
+        consts: c.consts,
+        lipschitz: info.lipschitz,
+        bounds: info.bounds,
+        point_depth: c.max_point_depth,
+        value_depth: c.max_value_depth,
+    })
+}
+
+impl Compiler {
+    fn emit(&mut self, op: Op, consts: &[f32]) {
+        self.instrs.push(Instr {
+            op,
+            offset: self.consts.len() as u32,
+        });
+        self.consts.extend_from_slice(consts);
+    }
+
+    fn push_points(&mut self, path: &FieldPath, delta: isize) -> Result<(), ValidationError> {
+        self.point_depth = self.point_depth.saturating_add_signed(delta);
+        self.max_point_depth = self.max_point_depth.max(self.point_depth);
+        if self.point_depth > MAX_STACK_DEPTH {
+            return Err(path.error(format!(
+                "groups and repeats nest too deeply (the limit is {MAX_STACK_DEPTH} levels)"
+            )));
+        }
+        Ok(())
+    }
+
+    fn push_values(&mut self, path: &FieldPath, delta: isize) -> Result<(), ValidationError> {
+        self.value_depth = self.value_depth.saturating_add_signed(delta);
+        self.max_value_depth = self.max_value_depth.max(self.value_depth);
+        if self.value_depth > MAX_STACK_DEPTH {
+            return Err(path.error(format!(
+                "groups nest too deeply (the value stack limit is {MAX_STACK_DEPTH})"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Emits a list joined in order; `scale` is the accumulated scale of the list's frame.
+    fn list(&mut self, brushes: &[Brush], scale: f32, path: &FieldPath) -> Result<NodeInfo, ValidationError> {
+        let mut acc: Option<NodeInfo> = None;
+        for (i, brush) in brushes.iter().enumerate() {
+            let item_path = path.index(i);
+            let node = self.brush(brush, scale, &item_path)?;
+            acc = Some(match acc {
+                None => node,
+                Some(a) => {
+                    let k = brush.blend;
+                    let op = match (brush.op, k > 0.0) {
+                        (CsgOp::Union, false) => Op::Union,
+                        (CsgOp::Union, true) => Op::SmoothUnion,
+                        (CsgOp::Intersect, false) => Op::Intersect,
+                        (CsgOp::Intersect, true) => Op::SmoothIntersect,
+                        (CsgOp::Subtract, false) => Op::Subtract,
+                        (CsgOp::Subtract, true) => Op::SmoothSubtract,
+                    };
+                    if k > 0.0 {
+                        self.emit(op, &[k]);
+                    } else {
+                        self.emit(op, &[]);
+                    }
+                    self.push_values(&item_path, -1)?;
+                    // A quadratic smooth min or max moves the surface by at most k/4 (at a = b);
+                    // k is in world units, the bounds in the list's frame.
+                    let grow = k / (4.0 * scale);
+                    let bounds = match brush.op {
+                        CsgOp::Union => a.bounds.union(&node.bounds),
+                        CsgOp::Intersect => a.bounds.intersection(&node.bounds),
+                        CsgOp::Subtract => a.bounds,
+                    };
+                    // The blend weights of the smooth ops lie in [0, 1] and sum to 1, so the
+                    // blend is as Lipschitz as the rougher operand.
+                    NodeInfo {
+                        bounds: if bounds.is_empty() { bounds } else { bounds.expand(grow) },
+                        lipschitz: a.lipschitz.max(node.lipschitz),
+                    }
+                }
+            });
+        }
+        acc.ok_or_else(|| path.error("needs at least one brush"))
+    }
+
+    /// Emits one brush; pushes exactly one value.
+    fn brush(&mut self, brush: &Brush, parent_scale: f32, path: &FieldPath) -> Result<NodeInfo, ValidationError> {
+        let t = &brush.transform;
+        let rotation = t.rotation_matrix();
+        let local_from_parent = rotation.transpose() * (1.0 / t.scale);
+        let mut consts = local_from_parent.to_cols_array().to_vec();
+        consts.extend_from_slice(&t.translation.to_array());
+        consts.push(t.scale);
+        self.emit(Op::PushTransform, &consts);
+        self.push_points(path, 1)?;
+        let scale = parent_scale * t.scale;
+
+        // The shape's own bounds are needed before its repeat can be emitted, so compile the
+        // repeat prologue after learning them: emit into a scratch compiler when repeating.
+        let content_bounds_and_l = |c: &mut Compiler| -> Result<NodeInfo, ValidationError> {
+            c.shape(&brush.shape, brush.color, scale, &path.field("shape"))
+        };
+
+        let mut info = if let Some(repeat) = &brush.repeat {
+            let repeat_path = path.field("repeat");
+            let begin = self.instrs.len();
+            self.emit(Op::RepeatBegin, &[0.0; 13]);
+            self.push_points(&repeat_path, 1)?;
+            self.push_values(&repeat_path, 1)?;
+            let inner = content_bounds_and_l(self)?;
+            let count = repeat.count.as_vec3();
+            // The gap between the shape and its cell faces, along each repeated axis.
+            let half = repeat.period * 0.5;
+            let mut gap = f32::INFINITY;
+            for axis in 0..3 {
+                if repeat.count[axis] == 0 {
+                    continue;
+                }
+                let lo = inner.bounds.min[axis] + half[axis];
+                let hi = half[axis] - inner.bounds.max[axis];
+                gap = gap.min(lo).min(hi);
+            }
+            if !(gap >= 0.0) {
+                return Err(repeat_path.field("period").error(format!(
+                    "copies would overlap: the shape spans {:.3} to {:.3} but the period is {}; \
+                     make the period larger than the shape",
+                    inner.bounds.min, inner.bounds.max, repeat.period
+                )));
+            }
+            let offset = self.instrs[begin].offset as usize;
+            let reach = repeat.period * count;
+            let all = Aabb::new(inner.bounds.min - reach, inner.bounds.max + reach);
+            let (center, half_all) = (all.center(), all.size() * 0.5);
+            let params = [
+                repeat.period.x,
+                repeat.period.y,
+                repeat.period.z,
+                count.x,
+                count.y,
+                count.z,
+                if gap.is_finite() { gap } else { f32::MAX },
+                center.x,
+                center.y,
+                center.z,
+                half_all.x,
+                half_all.y,
+                half_all.z,
+            ];
+            self.consts[offset..offset + 13].copy_from_slice(&params);
+            self.emit(Op::RepeatEnd, &[]);
+            self.push_points(&repeat_path, -1)?;
+            self.push_values(&repeat_path, -1)?;
+            NodeInfo {
+                bounds: all,
+                // The bound value is 1-Lipschitz in world units.
+                lipschitz: inner.lipschitz.max(1.0),
+            }
+        } else {
+            content_bounds_and_l(self)?
+        };
+
+        if let Some(d) = &brush.displace {
+            let octaves = noise::octaves(d.amplitude, d.frequency, d.octaves, d.seed);
+            let mut consts = vec![octaves.len() as f32];
+            let mut l = 0.0;
+            for o in &octaves {
+                consts.push(o.amplitude);
+                consts.push(o.frequency);
+                consts.extend_from_slice(&o.rotation.to_cols_array());
+                consts.extend_from_slice(&o.phase.to_array());
+                l += o.lipschitz();
+            }
+            self.emit(Op::Displace, &consts);
+            // Noise is sampled in the brush frame, whose unit is `scale` world units.
+            info.lipschitz += l / scale;
+            info.bounds = info.bounds.expand(d.amplitude / scale);
+        }
+        if let Some(thickness) = brush.shell {
+            self.emit(Op::Shell, &[thickness]);
+            info.bounds = info.bounds.expand(thickness / scale);
+        }
+        self.emit(Op::PopPoint, &[]);
+        self.push_points(path, -1)?;
+        Ok(NodeInfo {
+            bounds: info.bounds.transformed(rotation, t.scale, t.translation),
+            lipschitz: info.lipschitz,
+        })
+    }
+
+    /// Emits a shape in its brush frame; bounds are returned in that frame.
+    fn shape(&mut self, shape: &Shape, color: Vec3, scale: f32, path: &FieldPath) -> Result<NodeInfo, ValidationError> {
+        let c = color.to_array();
+        let with = |params: &[f32]| -> Vec<f32> { c.iter().chain(params).copied().collect() };
+        let (op, consts) = match *shape {
+            Shape::Sphere { radius } => (Op::Sphere, with(&[radius])),
+            Shape::Box { half_size } => (Op::Box, with(&half_size.to_array())),
+            Shape::RoundedBox { half_size, radius } => (
+                Op::RoundedBox,
+                with(&[half_size.x, half_size.y, half_size.z, radius]),
+            ),
+            Shape::Capsule { a, b, radius } => (
+                Op::Capsule,
+                with(&[a.x, a.y, a.z, b.x, b.y, b.z, radius]),
+            ),
+            Shape::Cylinder {
+                radius,
+                half_height,
+            } => (Op::Cylinder, with(&[radius, half_height])),
+            Shape::Cone {
+                radius_bottom,
+                radius_top,
+                half_height,
+            } => (Op::Cone, with(&[radius_bottom, radius_top, half_height])),
+            Shape::Torus {
+                major_radius,
+                minor_radius,
+            } => (Op::Torus, with(&[major_radius, minor_radius])),
+            Shape::Ellipsoid { radii } => (Op::Ellipsoid, with(&radii.to_array())),
+            Shape::Plane => (Op::Plane, with(&[])),
+            Shape::Group { ref brushes } => {
+                return self.list(brushes, scale, &path.field("brushes"));
+            }
+        };
+        self.emit(op, &consts);
+        self.push_values(path, 1)?;
+        Ok(NodeInfo {
+            bounds: shape.local_bounds().unwrap_or_else(Aabb::everything),
+            lipschitz: 1.0,
+        })
+    }
+}

@@ -1,0 +1,99 @@
+//! The scene file: what a person authored, saved as versioned RON, and nothing derived.
+//!
+//! [`Scene::from_ron`] parses and validates (errors name line and column, or the field path);
+//! [`Scene::save`] writes atomically; [`Scene::compile`] turns the brushes into a flat program.
+
+mod file;
+mod settings;
+
+pub use file::SceneError;
+pub use settings::{Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION, RenderSettings, check_resolution};
+
+use crate::brush::{Brush, Shape};
+use crate::camera::Camera;
+use crate::ir::{CompileError, Program, compile_brushes};
+use crate::validate::{FieldPath, Validate, ValidationError};
+use serde::{Deserialize, Serialize};
+
+/// The scene format version this build reads and writes.
+pub const SCENE_VERSION: u32 = 1;
+/// Most brushes a scene may hold, counting those inside groups.
+pub const MAX_BRUSHES: usize = 1024;
+/// Largest scene file, in bytes, that loading accepts.
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// The embedded default scene: a small dinosaur-like creature.
+pub const DEFAULT_SCENE_RON: &str = include_str!("../../../../assets/scenes/creature.ron");
+
+/// One project: brushes, camera, light and render settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// Format version; must be [`SCENE_VERSION`].
+    pub version: u32,
+    /// The camera renders look through.
+    #[serde(default)]
+    pub camera: Camera,
+    /// Key light, sky and background.
+    #[serde(default)]
+    pub light: Light,
+    /// Image size and tracing limits.
+    #[serde(default)]
+    pub render: RenderSettings,
+    /// The brushes, joined in order.
+    pub brushes: Vec<Brush>,
+}
+
+impl Scene {
+    /// The embedded default scene.
+    ///
+    /// # Panics
+    /// Never in a released build: a test checks that the embedded file loads.
+    pub fn default_scene() -> Self {
+        Self::from_ron(DEFAULT_SCENE_RON, "<embedded default>")
+            .expect("the embedded default scene is valid (checked by a test)")
+    }
+
+    /// Compiles the brushes into a flat program.
+    pub fn compile(&self) -> Result<Program, CompileError> {
+        compile_brushes(&self.brushes, &FieldPath::root().field("brushes"))
+    }
+
+    /// Number of brushes, counting those inside groups (groups count as brushes too).
+    pub fn brush_count(&self) -> usize {
+        fn count(list: &[Brush]) -> usize {
+            list.iter()
+                .map(|b| match &b.shape {
+                    Shape::Group { brushes } => 1 + count(brushes),
+                    _ => 1,
+                })
+                .sum()
+        }
+        count(&self.brushes)
+    }
+}
+
+impl Validate for Scene {
+    fn validate(&self, path: &FieldPath) -> Result<(), ValidationError> {
+        if self.version != SCENE_VERSION {
+            return Err(path.field("version").error(format!(
+                "this build reads version {SCENE_VERSION} scenes, found version {}",
+                self.version
+            )));
+        }
+        self.camera.validate(&path.field("camera"))?;
+        self.light.validate(&path.field("light"))?;
+        self.render.validate(&path.field("render"))?;
+        let brushes = path.field("brushes");
+        if self.brushes.is_empty() {
+            return Err(brushes.error("a scene needs at least one brush"));
+        }
+        let n = self.brush_count();
+        if n > MAX_BRUSHES {
+            return Err(brushes.error(format!("at most {MAX_BRUSHES} brushes are allowed, found {n}")));
+        }
+        for (i, brush) in self.brushes.iter().enumerate() {
+            brush.validate(&brushes.index(i))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,8 @@
+//! CPU tracers: plain sphere tracing of the undeformed field ([`sphere`]), shading shared by every
+//! tracer ([`shade`]), and the parallel image loop ([`render`]).
+
+pub mod render;
+pub mod shade;
+pub mod sphere;
+
+pub use render::{RenderJob, render};

@@ -1,0 +1,102 @@
+//! The parallel image loop of the CPU sphere tracer: one rayon task per row.
+
+use super::shade::{ShadeScale, background, shade};
+use super::sphere::{TraceLimits, sphere_trace};
+use crate::camera::Camera;
+use crate::image::{Render, Termination};
+use crate::ir::Program;
+use crate::scene::{Light, RenderSettings, Scene};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Everything a render needs: the compiled field and how to look at it.
+#[derive(Debug, Clone)]
+pub struct RenderJob<'a> {
+    /// The compiled field.
+    pub program: &'a Program,
+    /// The camera.
+    pub camera: Camera,
+    /// Key light and background.
+    pub light: Light,
+    /// Image size and tracing limits.
+    pub settings: RenderSettings,
+}
+
+impl<'a> RenderJob<'a> {
+    /// The job that renders `scene` (compiled into `program`) with the scene's own settings.
+    pub fn from_scene(scene: &Scene, program: &'a Program) -> Self {
+        Self {
+            program,
+            camera: scene.camera,
+            light: scene.light.clone(),
+            settings: scene.render.clone(),
+        }
+    }
+}
+
+/// Renders by plain sphere tracing; `progress` is called with the number of rows finished.
+pub fn render(job: &RenderJob<'_>, progress: &(dyn Fn(u32) + Sync)) -> Render {
+    let (w, h) = (job.settings.width, job.settings.height);
+    let rays = job.camera.rays(w, h);
+    let program = job.program;
+    let limits = TraceLimits {
+        lipschitz: program.lipschitz,
+        hit_per_distance: job.settings.hit_threshold * rays.pixel_angle(),
+        max_iterations: job.settings.max_iterations,
+    };
+    let size = if program.bounds.is_finite() {
+        program.bounds.size().length()
+    } else {
+        10.0
+    };
+    let scale = ShadeScale {
+        size,
+        lipschitz: program.lipschitz,
+    };
+    let mut out = Render::new(w, h);
+    let rows_done = AtomicU32::new(0);
+    let origin = rays.origin();
+    out.color
+        .par_chunks_mut(w as usize)
+        .zip(out.depth.par_chunks_mut(w as usize))
+        .zip(out.evals.par_chunks_mut(w as usize))
+        .zip(out.shading_evals.par_chunks_mut(w as usize))
+        .zip(out.termination.par_chunks_mut(w as usize))
+        .enumerate()
+        .for_each(|(j, ((((color, depth), evals), shading), term))| {
+            let mut e1 = program.evaluator::<1>();
+            let mut e4 = program.evaluator::<4>();
+            for i in 0..w as usize {
+                let dir = rays.direction(i as u32, j as u32);
+                let interval = program
+                    .bounds
+                    .ray_interval(origin, dir)
+                    .map(|(a, b)| (a, b.min(job.settings.max_distance)))
+                    .filter(|(a, b)| a <= b);
+                let Some((t0, t1)) = interval else {
+                    color[i] = background(&job.light, dir);
+                    continue;
+                };
+                let r = sphere_trace(&mut e1, origin, dir, t0, t1, &limits);
+                evals[i] = r.evals;
+                term[i] = r.termination;
+                if r.termination != Termination::Hit {
+                    color[i] = background(&job.light, dir);
+                    continue;
+                }
+                depth[i] = r.t;
+                let p = origin + dir * r.t;
+                // Gradient step: a fraction of the pixel footprint, so normals resolve what
+                // the pixel can show and no more.
+                let footprint = rays.pixel_angle() * r.t;
+                let n = e4.gradient(p, (0.5 * footprint).max(1e-5 * size)).normalize_or(-dir);
+                let albedo = e1.distance_color(p).1;
+                let (c, se) = shade(&mut e1, &job.light, &scale, p, n, albedo, dir);
+                color[i] = c;
+                shading[i] = se + 5;
+            }
+            let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(done);
+        });
+    out
+}
