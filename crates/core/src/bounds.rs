@@ -54,7 +54,10 @@ impl Aabb {
 
     /// The box grown by `margin` on every side.
     pub fn expand(&self, margin: f32) -> Self {
-        Self::new(self.min - Vec3::splat(margin), self.max + Vec3::splat(margin))
+        Self::new(
+            self.min - Vec3::splat(margin),
+            self.max + Vec3::splat(margin),
+        )
     }
 
     /// Whether `p` lies inside or on the box.
@@ -83,7 +86,11 @@ impl Aabb {
         let center = rotation * (self.center() * scale) + translation;
         let half = self.size() * 0.5 * scale;
         // Each world half-extent is the sum of |R_ij| times the local half-extents.
-        let abs = Mat3::from_cols(rotation.x_axis.abs(), rotation.y_axis.abs(), rotation.z_axis.abs());
+        let abs = Mat3::from_cols(
+            rotation.x_axis.abs(),
+            rotation.y_axis.abs(),
+            rotation.z_axis.abs(),
+        );
         Self::around(center, abs * half)
     }
 
@@ -111,7 +118,10 @@ mod tests {
     fn ray_hits_unit_box_at_expected_distances() {
         let b = Aabb::around(Vec3::ZERO, Vec3::ONE);
         let (near, far) = b.ray_interval(Vec3::new(0.0, 0.0, -5.0), Vec3::Z).unwrap();
-        assert!((near - 4.0).abs() < 1e-6 && (far - 6.0).abs() < 1e-6, "{near} {far}");
+        assert!(
+            (near - 4.0).abs() < 1e-6 && (far - 6.0).abs() < 1e-6,
+            "{near} {far}"
+        );
         assert!(b.ray_interval(Vec3::new(0.0, 3.0, -5.0), Vec3::Z).is_none());
     }
 

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 /// A pinhole camera looking from `eye` at `target`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Camera {
     /// Position of the pinhole.
     pub eye: Vec3,
@@ -102,14 +103,19 @@ impl Validate for Camera {
         let fov = path.field("fov_y");
         fov.finite(self.fov_y)?;
         if !(self.fov_y > 0.0 && self.fov_y < 180.0) {
-            return Err(fov.error(format!("must be between 0 and 180 degrees, found {}", self.fov_y)));
+            return Err(fov.error(format!(
+                "must be between 0 and 180 degrees, found {}",
+                self.fov_y
+            )));
         }
         let view = self.target - self.eye;
         if view.length() < 1e-6 {
             return Err(path.field("target").error("must differ from eye"));
         }
         if view.normalize().cross(self.up.normalize()).length() < 1e-4 {
-            return Err(path.field("up").error("must not be parallel to the view direction"));
+            return Err(path
+                .field("up")
+                .error("must not be parallel to the view direction"));
         }
         Ok(())
     }

@@ -193,7 +193,9 @@ impl<const N: usize> Evaluator<'_, N> {
                 Op::Plane => push_primitive!(|q: Vec3| q.y),
                 Op::Union => binary!(|a: f32, b: f32| if a <= b { (a, 1.0) } else { (b, 0.0) }),
                 Op::Intersect => binary!(|a: f32, b: f32| if a >= b { (a, 1.0) } else { (b, 0.0) }),
-                Op::Subtract => binary!(|a: f32, b: f32| if a >= -b { (a, 1.0) } else { (-b, 0.0) }),
+                Op::Subtract => {
+                    binary!(|a: f32, b: f32| if a >= -b { (a, 1.0) } else { (-b, 0.0) })
+                }
                 Op::SmoothUnion => {
                     let kk = k[0];
                     binary!(|a: f32, b: f32| {

@@ -128,7 +128,11 @@ impl Render {
 
 /// Encodes one linear channel as 8-bit sRGB.
 pub fn linear_to_srgb8(c: f32) -> u8 {
-    let c = if c.is_finite() { c.clamp(0.0, 1.0) } else { 0.0 };
+    let c = if c.is_finite() {
+        c.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let s = if c <= 0.003_130_8 {
         12.92 * c
     } else {
@@ -164,7 +168,11 @@ pub fn parse_pfm(bytes: &[u8]) -> Option<(u32, u32, Vec<f32>)> {
     }
     let value = |c: &[u8]| {
         let b = [c[0], c[1], c[2], c[3]];
-        if scale < 0.0 { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) }
+        if scale < 0.0 {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
     };
     let mut out = vec![0.0; (w * h) as usize];
     for (k, c) in data.chunks_exact(4).enumerate() {

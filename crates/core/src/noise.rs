@@ -84,7 +84,11 @@ mod tests {
         let o = octaves(1.0, 2.0, 1, 3)[0];
         let mut worst: f32 = 0.0;
         for i in 0..20000 {
-            let p = Vec3::new((i as f32 * 0.37).sin(), (i as f32 * 0.11).cos(), i as f32 * 0.013) * 3.0;
+            let p = Vec3::new(
+                (i as f32 * 0.37).sin(),
+                (i as f32 * 0.11).cos(),
+                i as f32 * 0.013,
+            ) * 3.0;
             let h = 1e-3;
             let g = Vec3::new(
                 o.value(p + Vec3::X * h) - o.value(p - Vec3::X * h),

@@ -91,7 +91,9 @@ impl FieldPath {
         if value.min_element() > 0.0 {
             Ok(())
         } else {
-            Err(self.error(format!("every component must be greater than 0, found {value}")))
+            Err(self.error(format!(
+                "every component must be greater than 0, found {value}"
+            )))
         }
     }
 

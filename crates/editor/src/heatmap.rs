@@ -12,7 +12,11 @@ pub fn colormap(x: f32) -> [u8; 3] {
         [0.5, 0.8, 0.3],
         [0.98, 0.9, 0.15],
     ];
-    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 } * (STOPS.len() - 1) as f32;
+    let x = if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        0.0
+    } * (STOPS.len() - 1) as f32;
     let i = (x as usize).min(STOPS.len() - 2);
     let f = x - i as f32;
     std::array::from_fn(|c| ((STOPS[i][c] * (1.0 - f) + STOPS[i + 1][c] * f) * 255.0 + 0.5) as u8)
@@ -81,7 +85,14 @@ pub fn draw(width: u32, height: u32, values: &[u32]) -> (u32, u32, Vec<u8>) {
         }
     }
     draw_number(&mut rgb, out_w, width + 2, 1, max, scale);
-    draw_number(&mut rgb, out_w, width + 2, height.saturating_sub(label_h), 0, scale);
+    draw_number(
+        &mut rgb,
+        out_w,
+        width + 2,
+        height.saturating_sub(label_h),
+        0,
+        scale,
+    );
     (out_w, height, rgb)
 }
 
@@ -106,6 +117,9 @@ mod tests {
             [rgb[at], rgb[at + 1], rgb[at + 2]]
         };
         assert_eq!(px(4 + 8, 8), colormap(1.0));
-        assert!(px(4 + 8, 30)[2] > px(4 + 8, 30)[1], "bottom of the bar is blue");
+        assert!(
+            px(4 + 8, 30)[2] > px(4 + 8, 30)[1],
+            "bottom of the bar is blue"
+        );
     }
 }

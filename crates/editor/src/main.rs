@@ -1,30 +1,7 @@
-//! The `sinew` binary: command-line rendering now, the eframe editor later.
-
-mod heatmap;
-mod render_cmd;
-
-use clap::{Parser, Subcommand};
-
-/// sinew: sculpt, deform and render signed-distance-field shapes.
-#[derive(Parser)]
-#[command(name = "sinew", version, about)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Render a scene (or the embedded default creature) to a PNG.
-    Render(render_cmd::RenderArgs),
-}
+//! The `sinew` binary: see [`sinew_editor::run`].
 
 fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Render(args) => render_cmd::run(&args),
-    };
-    match result {
+    match sinew_editor::run(std::env::args_os()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

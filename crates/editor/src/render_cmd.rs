@@ -77,7 +77,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     if let Some(path) = &args.stats {
         let stats = image.stats("sphere", wall_ms);
-        let json = serde_json::to_string_pretty(&stats).context("could not encode the statistics")?;
+        let json =
+            serde_json::to_string_pretty(&stats).context("could not encode the statistics")?;
         write_file(path, json.as_bytes())?;
     }
     if let Some(path) = &args.heatmap {

@@ -26,6 +26,7 @@ pub const MAX_NOISE_OCTAVES: u32 = 6;
 
 /// One brush: a shape placed in space with a colour, joined to the brushes before it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Brush {
     /// A name for the outliner; not used by evaluation.
     #[serde(default)]
@@ -97,6 +98,7 @@ impl Brush {
 
 /// How a brush joins the brushes before it in its list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum CsgOp {
     /// Adds the brush: min of the distances.
     #[default]
@@ -109,6 +111,7 @@ pub enum CsgOp {
 
 /// Finite domain repetition: copies of the shape every `period` along each axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Repeat {
     /// Spacing of the copies along x, y, z in the brush's frame.
     pub period: Vec3,
@@ -118,6 +121,7 @@ pub struct Repeat {
 
 /// Bounded noise displacement: the distance plus at most `amplitude` of smooth noise.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Displace {
     /// Largest change of the distance, in world units.
     pub amplitude: f32,

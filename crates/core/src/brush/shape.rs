@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 /// What a brush is. Axis-symmetric shapes (cylinder, cone, torus) use +Y as their axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Shape {
     /// Ball of `radius` around the origin. Exact distance.
     Sphere {
@@ -82,9 +83,7 @@ impl Shape {
             Shape::Box { half_size } | Shape::RoundedBox { half_size, .. } => {
                 Aabb::around(Vec3::ZERO, half_size)
             }
-            Shape::Capsule { a, b, radius } => {
-                Aabb::new(a.min(b), a.max(b)).expand(radius)
-            }
+            Shape::Capsule { a, b, radius } => Aabb::new(a.min(b), a.max(b)).expand(radius),
             Shape::Cylinder {
                 radius,
                 half_height,
@@ -105,7 +104,10 @@ impl Shape {
                 Aabb::around(Vec3::ZERO, Vec3::new(r, minor_radius, r))
             }
             Shape::Ellipsoid { radii } => Aabb::around(Vec3::ZERO, radii),
-            Shape::Plane => Aabb::new(Vec3::NEG_INFINITY, Vec3::new(f32::INFINITY, 0.0, f32::INFINITY)),
+            Shape::Plane => Aabb::new(
+                Vec3::NEG_INFINITY,
+                Vec3::new(f32::INFINITY, 0.0, f32::INFINITY),
+            ),
             Shape::Group { .. } => return None,
         };
         Some(b)
@@ -150,7 +152,9 @@ impl Validate for Shape {
                 path.field("radius_top").non_negative(*radius_top)?;
                 path.field("half_height").positive(*half_height)?;
                 if radius_bottom.max(*radius_top) <= 0.0 {
-                    return Err(path.error("at least one of radius_bottom and radius_top must be greater than 0"));
+                    return Err(path.error(
+                        "at least one of radius_bottom and radius_top must be greater than 0",
+                    ));
                 }
                 Ok(())
             }

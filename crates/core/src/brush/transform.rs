@@ -1,11 +1,12 @@
 //! Rigid placement of a brush: rotation, uniform scale, translation.
 
 use crate::validate::{FieldPath, Validate, ValidationError};
-use glam::{EulerRot, Mat3, Vec3};
+use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Places a brush: a point `p` of the brush's own frame lands at `R · (scale · p) + translation`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Transform {
     /// Position of the brush's origin in its parent's frame.
@@ -30,8 +31,8 @@ impl Transform {
     /// The rotation matrix `parent_from_local` (no scale).
     pub fn rotation_matrix(&self) -> Mat3 {
         let r = self.rotation * (std::f32::consts::PI / 180.0);
-        // Extrinsic x-then-y-then-z equals intrinsic z-y-x: R = Rz · Ry · Rx.
-        Mat3::from_euler(EulerRot::ZYX, r.z, r.y, r.x)
+        // Extrinsic x, then y, then z: R = Rz · Ry · Rx.
+        Mat3::from_rotation_z(r.z) * Mat3::from_rotation_y(r.y) * Mat3::from_rotation_x(r.x)
     }
 }
 

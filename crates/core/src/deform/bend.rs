@@ -17,6 +17,7 @@ use crate::validate::{FieldPath, Validate, ValidationError};
 /// `det J = 1 − rate · z` inside the range, so space folds over beyond the bend's centre of
 /// curvature (`rate · z ≥ 1`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Bend {
     /// The point of the spine where the bend angle is zero.
@@ -68,11 +69,7 @@ impl Bend {
         let y_hat = l.y.clamp(self.range[0], self.range[1]);
         let (s, c, s_k, c_k) = arc(k, y_hat);
         let beyond = l.y - y_hat;
-        let position = Vec3::new(
-            l.x,
-            -s * l.z + s_k + c * beyond,
-            c * l.z + c_k + s * beyond,
-        );
+        let position = Vec3::new(l.x, -s * l.z + s_k + c * beyond, c * l.z + c_k + s * beyond);
         // Inside the range θ varies with y (dθ/dy = k); outside the map is rigid.
         let inside = l.y >= self.range[0] && l.y <= self.range[1];
         let stretch = if inside { 1.0 - k * l.z } else { 1.0 };
@@ -208,7 +205,13 @@ mod tests {
     #[test]
     fn jacobian_matches_central_differences() {
         let bend = sample();
-        check_jacobian("bend", &bend, smooth_points(&bend, 4, 4000), STEP, TOLERANCE);
+        check_jacobian(
+            "bend",
+            &bend,
+            smooth_points(&bend, 4, 4000),
+            STEP,
+            TOLERANCE,
+        );
         let negative = Bend {
             rate: -1.3,
             ..sample()
@@ -227,15 +230,22 @@ mod tests {
         let bend = sample();
         for undeformed in smooth_points(&bend, 6, 2000) {
             let x = bend.forward(undeformed);
-            let closed = bend.inverse(x).expect("a bend of under half a turn is one-to-one");
+            let closed = bend
+                .inverse(x)
+                .expect("a bend of under half a turn is one-to-one");
             assert!(
                 (closed - undeformed).length() < 1e-4,
                 "D⁻¹(D({undeformed})) = {closed}"
             );
             let back = bend.forward(closed);
             assert!((back - x).length() < 2e-5, "D(D⁻¹({x})) = {back}");
-            let newton = invert(&bend, x, undeformed + Vec3::splat(0.05), &NewtonOptions::default())
-                .unwrap();
+            let newton = invert(
+                &bend,
+                x,
+                undeformed + Vec3::splat(0.05),
+                &NewtonOptions::default(),
+            )
+            .unwrap();
             assert!(
                 (newton.point - closed).length() < 1e-4,
                 "Newton {} vs closed form {closed}",
@@ -255,7 +265,11 @@ mod tests {
         let end = bend.forward(Vec3::new(0.0, std::f32::consts::PI, 0.0));
         assert!((end - Vec3::new(0.0, 2.0, 2.0)).length() < 1e-5, "{end}");
         let inside = bend.eval(Vec3::new(0.0, 1.0, 1.0));
-        assert!((inside.det() - 0.5).abs() < 1e-5, "det J = {}", inside.det());
+        assert!(
+            (inside.det() - 0.5).abs() < 1e-5,
+            "det J = {}",
+            inside.det()
+        );
         assert!(!inside.is_fold_over());
         assert!(bend.eval(Vec3::new(0.0, 1.0, 2.5)).is_fold_over());
         // Below the range the bend leaves space alone.

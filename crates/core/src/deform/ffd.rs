@@ -21,6 +21,7 @@ const MAX_POINTS: u64 = 1_000_000;
 /// lattice is the identity; outside the box space is never moved. Control points on the box's
 /// faces must stay at rest, so space cannot tear at the faces.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Ffd {
     /// Smallest corner of the lattice box.
@@ -253,7 +254,11 @@ mod tests {
 
     /// A lattice with every interior control point moved at random.
     fn wobbly(resolution: [u32; 3], seed: u64, amount: f32) -> Ffd {
-        let mut ffd = Ffd::at_rest(Vec3::new(-1.0, -0.5, -0.8), Vec3::new(1.2, 0.9, 1.0), resolution);
+        let mut ffd = Ffd::at_rest(
+            Vec3::new(-1.0, -0.5, -0.8),
+            Vec3::new(1.2, 0.9, 1.0),
+            resolution,
+        );
         let mut rng = Rng::new(seed);
         let [nx, ny, nz] = resolution.map(|n| n as usize);
         for k in 0..nz {
@@ -347,10 +352,10 @@ mod tests {
                 let (j0, by, _) = basis(resolution[1], s.y);
                 let (k0, bz, _) = basis(resolution[2], s.z);
                 let mut blended = Vec3::ZERO;
-                for c in 0..4 {
-                    for b in 0..4 {
-                        for a in 0..4 {
-                            blended += ffd.rest_point(i0 + a, j0 + b, k0 + c) * (bx[a] * by[b] * bz[c]);
+                for (c, wz) in bz.iter().enumerate() {
+                    for (b, wy) in by.iter().enumerate() {
+                        for (a, wx) in bx.iter().enumerate() {
+                            blended += ffd.rest_point(i0 + a, j0 + b, k0 + c) * (wx * wy * wz);
                         }
                     }
                 }
@@ -386,7 +391,11 @@ mod tests {
         for n in [5u32, 6, 9] {
             let mut rng = Rng::new(u64::from(n));
             for step in 0..=400 {
-                let s = if step == 400 { 1.0 } else { rng.range(0.0, 1.0) };
+                let s = if step == 400 {
+                    1.0
+                } else {
+                    rng.range(0.0, 1.0)
+                };
                 let (first, values, _) = basis(n, s);
                 for i in 0..n as usize {
                     let want = reference_basis(n as usize, i, f64::from(s));
@@ -426,9 +435,16 @@ mod tests {
             // A point on a random face, approached from inside.
             let mut p = rng.vec(ffd.min, ffd.max);
             let axis = (rng.range(0.0, 3.0) as usize).min(2);
-            p[axis] = if rng.range(0.0, 1.0) < 0.5 { ffd.min[axis] } else { ffd.max[axis] };
+            p[axis] = if rng.range(0.0, 1.0) < 0.5 {
+                ffd.min[axis]
+            } else {
+                ffd.max[axis]
+            };
             let moved = ffd.forward(p);
-            assert!((moved - p).length() < 1e-6, "face point {p} moved to {moved}");
+            assert!(
+                (moved - p).length() < 1e-6,
+                "face point {p} moved to {moved}"
+            );
         }
     }
 
@@ -444,7 +460,10 @@ mod tests {
 
         let mut torn = Ffd::default();
         torn.offsets[0] = Vec3::X;
-        assert_eq!(torn.validate(&FieldPath::root()).unwrap_err().path, "offsets[0]");
+        assert_eq!(
+            torn.validate(&FieldPath::root()).unwrap_err().path,
+            "offsets[0]"
+        );
 
         let mut nan = Ffd::default();
         let inner = nan.index(1, 1, 1);

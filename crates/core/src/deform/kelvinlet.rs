@@ -20,6 +20,7 @@ pub const DEFAULT_DECAY_TOLERANCE: f32 = 1e-4;
 
 /// What a Kelvinlet brush does at its centre.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum KelvinletBrush {
     /// Drags space: the centre moves by `displacement` (with [`Normalization::Centre`]).
     Grab {
@@ -56,6 +57,7 @@ impl Default for KelvinletBrush {
 
 /// How fast a brush's effect dies away with distance from its centre.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
 pub enum Falloff {
     /// One radius: grab decays as `1/r`, the others as `1/r²`.
     #[default]
@@ -76,6 +78,7 @@ pub enum Falloff {
 
 /// What the brush amount (displacement, rotation, rate or matrix) means.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
 pub enum Normalization {
     /// The amount is what happens at the brush centre (displacement of the centre, or the
     /// Jacobian there); the shear modulus then cancels out.
@@ -89,6 +92,7 @@ pub enum Normalization {
 /// A regularized Kelvinlet brush: the elastic response of an infinite material to a force
 /// spread over a ball of radius `radius` about `centre`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Kelvinlet {
     /// Centre of the brush.
@@ -272,7 +276,12 @@ impl Kelvinlet {
             KelvinletBrush::Scale { rate } => gain * rate.abs() * p.a.abs() * s,
             KelvinletBrush::Pinch { matrix } => {
                 // The Frobenius norm bounds the spectral norm.
-                let f = matrix.to_cols_array().iter().map(|v| v * v).sum::<f32>().sqrt();
+                let f = matrix
+                    .to_cols_array()
+                    .iter()
+                    .map(|v| v * v)
+                    .sum::<f32>()
+                    .sqrt();
                 gain * f * (p.a.abs() * s + p.b.abs() * s * s * s)
             }
         }
@@ -290,12 +299,13 @@ impl Kelvinlet {
         let mut s = smallest;
         let mut last_above = 0.0;
         while s < largest {
-            if !(self.envelope(s) < tolerance / 1.2) {
+            if self.envelope(s).is_nan() || self.envelope(s) >= tolerance / 1.2 {
                 last_above = s;
             }
             s *= 1.02;
         }
-        if !(self.envelope(largest) < tolerance / 1.2) || last_above * 1.02 >= largest {
+        let far = self.envelope(largest);
+        if far.is_nan() || far >= tolerance / 1.2 || last_above * 1.02 >= largest {
             f32::INFINITY
         } else if last_above == 0.0 {
             0.0
@@ -421,7 +431,10 @@ impl Validate for Kelvinlet {
                 if !matrix.is_finite() {
                     return Err(field.error(format!("must have finite entries, found {matrix}")));
                 }
-                let size = matrix.to_cols_array().iter().fold(0.0f32, |m, v| m.max(v.abs()));
+                let size = matrix
+                    .to_cols_array()
+                    .iter()
+                    .fold(0.0f32, |m, v| m.max(v.abs()));
                 let asymmetry = (matrix - matrix.transpose())
                     .to_cols_array()
                     .iter()
@@ -443,7 +456,7 @@ impl Validate for Kelvinlet {
             Falloff::BiScale { outer_radius } => {
                 let field = path.field("falloff").field("outer_radius");
                 field.finite(outer_radius)?;
-                if !(outer_radius > self.radius) {
+                if outer_radius <= self.radius {
                     return Err(field.error(format!(
                         "must be greater than radius {}, found {outer_radius}",
                         self.radius
@@ -456,7 +469,7 @@ impl Validate for Kelvinlet {
             } => {
                 let middle = path.field("falloff").field("middle_radius");
                 middle.finite(middle_radius)?;
-                if !(middle_radius > self.radius) {
+                if middle_radius <= self.radius {
                     return Err(middle.error(format!(
                         "must be greater than radius {}, found {middle_radius}",
                         self.radius
@@ -464,7 +477,7 @@ impl Validate for Kelvinlet {
                 }
                 let outer = path.field("falloff").field("outer_radius");
                 outer.finite(outer_radius)?;
-                if !(outer_radius > middle_radius) {
+                if outer_radius <= middle_radius {
                     return Err(outer.error(format!(
                         "must be greater than middle_radius {middle_radius}, found {outer_radius}"
                     )));

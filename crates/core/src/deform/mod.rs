@@ -19,10 +19,8 @@ mod testing;
 
 pub use bend::Bend;
 pub use ffd::Ffd;
-pub use kelvinlet::{
-    DEFAULT_DECAY_TOLERANCE, Falloff, Kelvinlet, KelvinletBrush, Normalization,
-};
-pub use newton::{InvertError, Inverse, NewtonOptions, invert};
+pub use kelvinlet::{DEFAULT_DECAY_TOLERANCE, Falloff, Kelvinlet, KelvinletBrush, Normalization};
+pub use newton::{Inverse, InvertError, NewtonOptions, invert};
 pub use skin::{Joint, Pose, Skin, SkinDeformer, SkinError, SkinMode};
 pub use stack::{DeformerStack, SharedWeights, StackError};
 pub use twist::Twist;
@@ -40,6 +38,7 @@ use crate::validate::{FieldPath, Validate, ValidationError};
 /// A list of them composes in order: `deformers[0]` acts first on the undeformed point. Skins need a
 /// weight field at run time, so evaluate a list through [`DeformerStack`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Deformer {
     /// Barr's twist about an axis.
     Twist(Twist),
@@ -103,8 +102,8 @@ pub fn jacobian_det(jacobian: &Mat3) -> f32 {
 ///
 /// The tracer cannot follow a ray through such a point, since `J⁻¹` flips or does not exist.
 pub fn is_fold_over(jacobian: &Mat3) -> bool {
-    // Written so that NaN counts as a fold-over.
-    !(jacobian_det(jacobian) > 0.0)
+    let det = jacobian_det(jacobian);
+    det.is_nan() || det <= 0.0
 }
 
 /// Where a deformation moves space.

@@ -99,7 +99,7 @@ pub fn invert<D: Deform + ?Sized>(
         // Hadamard's inequality bounds |det J| by the product of the column lengths; a ratio this
         // small means J⁻¹ would amplify rounding errors by more than 10⁶.
         let scale = j.x_axis.length() * j.y_axis.length() * j.z_axis.length();
-        if !(det.abs() > 1e-6 * scale) {
+        if !det.is_finite() || det.abs() <= 1e-6 * scale {
             return Err(InvertError::Singular { at: point, det });
         }
         let step = j.inverse() * -residual;

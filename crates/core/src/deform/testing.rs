@@ -4,9 +4,10 @@
 //! offsets that are exact in f32 (a power-of-two step around points of magnitude below 2¹⁰), so the
 //! only errors are (a) the stencil's truncation, `h⁴ |D⁽⁵⁾| / 30`, and (b) the f32 rounding of the
 //! four evaluations, at most `(1 + 8 + 8 + 1) δ / (12 h) = 1.5 δ / h` for an evaluation error `δ`.
-//! With `δ` a few ulps of `|D| ≲ 4` (about 2·10⁻⁶) and `h = 2⁻⁶`, (b) is about 2·10⁻⁴ and (a) is
-//! below 10⁻⁵ for features no smaller than 0.2, so a tolerance of 10⁻³ (relative to
-//! `max(1, max |J|)`) separates rounding from a wrong formula, whose errors are of order 10⁻¹.
+//! With `h = 2⁻⁶` and `|D| ≲ 4`, one ulp of `D` (2.4·10⁻⁷) gives 2.3·10⁻⁵ in (b), and (a) is below
+//! 10⁻⁵ for features no smaller than 0.3. The tolerance, 2·10⁻⁴ relative to `max(1, max |J|)`,
+//! allows about eight ulps of evaluation error; the errors measured are 0.5–4·10⁻⁵, and a dropped
+//! or wrong term of the Jacobian shows up at 10⁻¹.
 
 use glam::{DMat3, DVec3, Mat3, Vec3};
 
@@ -17,7 +18,7 @@ pub(crate) const STEP: f32 = 1.0 / 64.0;
 
 /// Largest accepted error of an analytic Jacobian entry against the stencil, relative to
 /// `max(1, max |J|)`; derived in the module comment.
-pub(crate) const TOLERANCE: f64 = 1e-3;
+pub(crate) const TOLERANCE: f64 = 2e-4;
 
 /// A small deterministic random source (SplitMix64), so failures reproduce.
 pub(crate) struct Rng(u64);

@@ -12,6 +12,7 @@ use crate::validate::{FieldPath, Validate, ValidationError};
 /// about `n` (right-handed): `D(x̂) = origin + R(n, θ) r`. Points in the plane through `origin`
 /// normal to the axis stay put. `det J = 1` everywhere: a twist keeps volume.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Twist {
     /// A point on the axis; the twist angle is zero in the plane through it.
@@ -151,9 +152,6 @@ mod tests {
             rate: f32::NAN,
             ..sample()
         };
-        assert_eq!(
-            twist.validate(&FieldPath::root()).unwrap_err().path,
-            "rate"
-        );
+        assert_eq!(twist.validate(&FieldPath::root()).unwrap_err().path, "rate");
     }
 }

@@ -190,10 +190,16 @@ impl WeightField for GridWeights {
             let i = (clamped.floor() as usize).min(self.nodes[a] - 2);
             base[a] = i;
             frac[a] = clamped - i as f32;
-            slope[a] = if g[a] >= 0.0 && g[a] <= last { 1.0 / self.cell[a] } else { 0.0 };
+            slope[a] = if g[a] >= 0.0 && g[a] <= last {
+                1.0 / self.cell[a]
+            } else {
+                0.0
+            };
         }
         let [nx, ny, _] = self.nodes;
-        let node = |i: usize, j: usize, k: usize| (base[0] + i) + nx * ((base[1] + j) + ny * (base[2] + k));
+        let node = |i: usize, j: usize, k: usize| {
+            (base[0] + i) + nx * ((base[1] + j) + ny * (base[2] + k))
+        };
         let corners = [
             node(0, 0, 0),
             node(1, 0, 0),
@@ -248,11 +254,12 @@ mod tests {
     fn reproduces_linear_weights_and_their_gradients() {
         // A linear ramp between two joints is reproduced exactly by trilinear interpolation.
         let ramp = |p: Vec3| ((p.x + 2.0 * p.y - p.z) * 0.1 + 0.5).clamp(0.0, 1.0);
-        let grid = GridWeights::from_fn(Vec3::splat(-1.0), Vec3::splat(1.0), [5, 6, 4], 2, |p, w| {
-            w[0] = ramp(p);
-            w[1] = 1.0 - ramp(p);
-        })
-        .unwrap();
+        let grid =
+            GridWeights::from_fn(Vec3::splat(-1.0), Vec3::splat(1.0), [5, 6, 4], 2, |p, w| {
+                w[0] = ramp(p);
+                w[1] = 1.0 - ramp(p);
+            })
+            .unwrap();
         let mut rng = Rng::new(21);
         for _ in 0..500 {
             let p = rng.cube(1.0);
@@ -284,10 +291,25 @@ mod tests {
     #[test]
     fn rejects_bad_grids() {
         let bad = GridWeights::new(Vec3::ZERO, Vec3::ONE, [2, 2, 2], 1, vec![0.5; 8]);
-        assert!(matches!(bad, Err(GridWeightsError::NotPartitionOfUnity { node: 0, .. })));
+        assert!(matches!(
+            bad,
+            Err(GridWeightsError::NotPartitionOfUnity { node: 0, .. })
+        ));
         let short = GridWeights::new(Vec3::ZERO, Vec3::ONE, [2, 2, 2], 1, vec![1.0; 7]);
-        assert!(matches!(short, Err(GridWeightsError::WrongCount { expected: 8, found: 7 })));
-        let flat = GridWeights::new(Vec3::ZERO, Vec3::new(1.0, 0.0, 1.0), [2, 2, 2], 1, vec![1.0; 8]);
+        assert!(matches!(
+            short,
+            Err(GridWeightsError::WrongCount {
+                expected: 8,
+                found: 7
+            })
+        ));
+        let flat = GridWeights::new(
+            Vec3::ZERO,
+            Vec3::new(1.0, 0.0, 1.0),
+            [2, 2, 2],
+            1,
+            vec![1.0; 8],
+        );
         assert!(matches!(flat, Err(GridWeightsError::BadBox { .. })));
     }
 }

@@ -87,7 +87,12 @@ impl Compiler {
     }
 
     /// Emits a list joined in order; `scale` is the accumulated scale of the list's frame.
-    fn list(&mut self, brushes: &[Brush], scale: f32, path: &FieldPath) -> Result<NodeInfo, ValidationError> {
+    fn list(
+        &mut self,
+        brushes: &[Brush],
+        scale: f32,
+        path: &FieldPath,
+    ) -> Result<NodeInfo, ValidationError> {
         let mut acc: Option<NodeInfo> = None;
         for (i, brush) in brushes.iter().enumerate() {
             let item_path = path.index(i);
@@ -121,7 +126,11 @@ impl Compiler {
                     // The blend weights of the smooth ops lie in [0, 1] and sum to 1, so the
                     // blend is as Lipschitz as the rougher operand.
                     NodeInfo {
-                        bounds: if bounds.is_empty() { bounds } else { bounds.expand(grow) },
+                        bounds: if bounds.is_empty() {
+                            bounds
+                        } else {
+                            bounds.expand(grow)
+                        },
                         lipschitz: a.lipschitz.max(node.lipschitz),
                     }
                 }
@@ -131,7 +140,12 @@ impl Compiler {
     }
 
     /// Emits one brush; pushes exactly one value.
-    fn brush(&mut self, brush: &Brush, parent_scale: f32, path: &FieldPath) -> Result<NodeInfo, ValidationError> {
+    fn brush(
+        &mut self,
+        brush: &Brush,
+        parent_scale: f32,
+        path: &FieldPath,
+    ) -> Result<NodeInfo, ValidationError> {
         let t = &brush.transform;
         let rotation = t.rotation_matrix();
         let local_from_parent = rotation.transpose() * (1.0 / t.scale);
@@ -167,7 +181,7 @@ impl Compiler {
                 let hi = half[axis] - inner.bounds.max[axis];
                 gap = gap.min(lo).min(hi);
             }
-            if !(gap >= 0.0) {
+            if gap.is_nan() || gap < 0.0 {
                 return Err(repeat_path.field("period").error(format!(
                     "copies would overlap: the shape spans {:.3} to {:.3} but the period is {}; \
                      make the period larger than the shape",
@@ -235,7 +249,13 @@ impl Compiler {
     }
 
     /// Emits a shape in its brush frame; bounds are returned in that frame.
-    fn shape(&mut self, shape: &Shape, color: Vec3, scale: f32, path: &FieldPath) -> Result<NodeInfo, ValidationError> {
+    fn shape(
+        &mut self,
+        shape: &Shape,
+        color: Vec3,
+        scale: f32,
+        path: &FieldPath,
+    ) -> Result<NodeInfo, ValidationError> {
         let c = color.to_array();
         let with = |params: &[f32]| -> Vec<f32> { c.iter().chain(params).copied().collect() };
         let (op, consts) = match *shape {
@@ -245,10 +265,9 @@ impl Compiler {
                 Op::RoundedBox,
                 with(&[half_size.x, half_size.y, half_size.z, radius]),
             ),
-            Shape::Capsule { a, b, radius } => (
-                Op::Capsule,
-                with(&[a.x, a.y, a.z, b.x, b.y, b.z, radius]),
-            ),
+            Shape::Capsule { a, b, radius } => {
+                (Op::Capsule, with(&[a.x, a.y, a.z, b.x, b.y, b.z, radius]))
+            }
             Shape::Cylinder {
                 radius,
                 half_height,

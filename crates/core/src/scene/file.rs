@@ -67,16 +67,20 @@ impl Scene {
             path,
             message: e.code.to_string(),
         };
-        let mut de = ron::Deserializer::from_str(text).map_err(|e| syntax(e, String::new()))?;
+        // Deep enough for MAX_STACK_DEPTH nested groups (about seven parser levels each), shallow
+        // enough that a hostile file cannot overflow the stack.
+        let options = ron::Options::default().with_recursion_limit(320);
+        let mut de = ron::Deserializer::from_str_with_options(text, &options)
+            .map_err(|e| syntax(e, String::new()))?;
         let scene = match serde_path_to_error::deserialize::<_, Scene>(&mut de) {
             Ok(scene) => scene,
             Err(e) => {
-                let path = e.path().to_string();
-                let path = if path == "." { String::new() } else { path };
+                let path = field_path(e.path());
                 return Err(syntax(de.span_error(e.into_inner()), path));
             }
         };
-        de.end().map_err(|e| syntax(de.span_error(e), String::new()))?;
+        de.end()
+            .map_err(|e| syntax(de.span_error(e), String::new()))?;
         scene
             .validate(&FieldPath::root())
             .map_err(|error| SceneError::Invalid {
@@ -144,6 +148,21 @@ impl Scene {
     }
 }
 
+/// The parser's path in the form validation uses (`brushes[1].shape`): enum variant names,
+/// which serde lists as path segments, are left out.
+fn field_path(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = FieldPath::root();
+    for segment in path.iter() {
+        out = match segment {
+            Segment::Seq { index } => out.index(*index),
+            Segment::Map { key } => out.field(key),
+            Segment::Enum { .. } | Segment::Unknown => out,
+        };
+    }
+    out.to_string()
+}
+
 /// `dir/.name.tmp` beside `path`: same directory, so the rename stays on one file system.
 pub(crate) fn temp_path(path: &Path) -> PathBuf {
     let name = path
@@ -152,7 +171,6 @@ pub(crate) fn temp_path(path: &Path) -> PathBuf {
         .unwrap_or_else(|| "scene.ron".into());
     path.with_file_name(format!(".{name}.tmp"))
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -186,9 +204,12 @@ mod tests {
 
     #[test]
     fn syntax_error_names_line_and_column() {
-        let err = Scene::from_ron("Scene(\n  version: 1,\n  brushes: [Brush(shape: Blob(radius: 1.0))],\n)", "x.ron")
-            .unwrap_err()
-            .to_string();
+        let err = Scene::from_ron(
+            "Scene(\n  version: 1,\n  brushes: [Brush(shape: Blob(radius: 1.0))],\n)",
+            "x.ron",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(err.starts_with("x.ron:3:"), "{err}");
         assert!(err.contains("brushes[0].shape"), "{err}");
         assert!(err.contains("Blob"), "{err}");

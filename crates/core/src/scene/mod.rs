@@ -11,6 +11,7 @@ pub use settings::{Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION, RenderSettings, 
 
 use crate::brush::{Brush, Shape};
 use crate::camera::Camera;
+use crate::deform::Deformer;
 use crate::ir::{CompileError, Program, compile_brushes};
 use crate::validate::{FieldPath, Validate, ValidationError};
 use serde::{Deserialize, Serialize};
@@ -19,6 +20,8 @@ use serde::{Deserialize, Serialize};
 pub const SCENE_VERSION: u32 = 1;
 /// Most brushes a scene may hold, counting those inside groups.
 pub const MAX_BRUSHES: usize = 1024;
+/// Most deformers a scene's stack may hold.
+pub const MAX_DEFORMERS: usize = 64;
 /// Largest scene file, in bytes, that loading accepts.
 pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 
@@ -27,6 +30,7 @@ pub const DEFAULT_SCENE_RON: &str = include_str!("../../../../assets/scenes/crea
 
 /// One project: brushes, camera, light and render settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Scene {
     /// Format version; must be [`SCENE_VERSION`].
     pub version: u32,
@@ -41,6 +45,9 @@ pub struct Scene {
     pub render: RenderSettings,
     /// The brushes, joined in order.
     pub brushes: Vec<Brush>,
+    /// Deformations applied to the shape, in order (`deformers[0]` acts first).
+    #[serde(default)]
+    pub deformers: Vec<Deformer>,
 }
 
 impl Scene {
@@ -89,10 +96,22 @@ impl Validate for Scene {
         }
         let n = self.brush_count();
         if n > MAX_BRUSHES {
-            return Err(brushes.error(format!("at most {MAX_BRUSHES} brushes are allowed, found {n}")));
+            return Err(brushes.error(format!(
+                "at most {MAX_BRUSHES} brushes are allowed, found {n}"
+            )));
         }
         for (i, brush) in self.brushes.iter().enumerate() {
             brush.validate(&brushes.index(i))?;
+        }
+        let deformers = path.field("deformers");
+        if self.deformers.len() > MAX_DEFORMERS {
+            return Err(deformers.error(format!(
+                "at most {MAX_DEFORMERS} deformers are allowed, found {}",
+                self.deformers.len()
+            )));
+        }
+        for (i, deformer) in self.deformers.iter().enumerate() {
+            deformer.validate(&deformers.index(i))?;
         }
         Ok(())
     }

@@ -11,6 +11,7 @@ pub const MAX_ITERATIONS_LIMIT: u32 = 100_000;
 
 /// The key light, sky and background.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Light {
     /// Direction *towards* the key light (need not be unit length).
@@ -48,6 +49,7 @@ impl Default for Light {
 
 /// Image size and sphere-tracing limits.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct RenderSettings {
     /// Image width in pixels.
@@ -88,7 +90,8 @@ impl Validate for Light {
         check_color(&path.field("color"), self.color)?;
         path.field("intensity").non_negative(self.intensity)?;
         check_color(&path.field("sky_color"), self.sky_color)?;
-        path.field("shadow_hardness").non_negative(self.shadow_hardness)?;
+        path.field("shadow_hardness")
+            .non_negative(self.shadow_hardness)?;
         check_color(&path.field("background_horizon"), self.background_horizon)?;
         check_color(&path.field("background_zenith"), self.background_zenith)?;
         Ok(())

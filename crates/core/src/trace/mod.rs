@@ -1,5 +1,5 @@
 //! CPU tracers: plain sphere tracing of the undeformed field ([`sphere`]), shading shared by every
-//! tracer ([`shade`]), and the parallel image loop ([`render`]).
+//! tracer ([`shade`]), and the parallel image loop ([`mod@render`]).
 
 pub mod render;
 pub mod shade;

@@ -89,7 +89,9 @@ pub fn render(job: &RenderJob<'_>, progress: &(dyn Fn(u32) + Sync)) -> Render {
                 // Gradient step: a fraction of the pixel footprint, so normals resolve what
                 // the pixel can show and no more.
                 let footprint = rays.pixel_angle() * r.t;
-                let n = e4.gradient(p, (0.5 * footprint).max(1e-5 * size)).normalize_or(-dir);
+                let n = e4
+                    .gradient(p, (0.5 * footprint).max(1e-5 * size))
+                    .normalize_or(-dir);
                 let albedo = e1.distance_color(p).1;
                 let (c, se) = shade(&mut e1, &job.light, &scale, p, n, albedo, dir);
                 color[i] = c;

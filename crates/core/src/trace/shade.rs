@@ -38,7 +38,13 @@ pub fn shade(
     let to_light = light.direction.normalize();
     let lambert = n.dot(to_light).max(0.0);
     let shadow = if lambert > 0.0 && light.shadow_hardness > 0.0 {
-        let (s, e) = soft_shadow(eval, light.shadow_hardness, scale, p + n * (2e-3 * scale.size), to_light);
+        let (s, e) = soft_shadow(
+            eval,
+            light.shadow_hardness,
+            scale,
+            p + n * (2e-3 * scale.size),
+            to_light,
+        );
         evals += e;
         s
     } else {
@@ -57,13 +63,21 @@ pub fn shade(
     let sky = light.sky_color * (0.55 + 0.45 * n.y) * ao;
     let bounce = Vec3::new(0.35, 0.3, 0.25) * (0.5 - 0.5 * n.y).max(0.0) * 0.4 * ao;
     let key = light.color * light.intensity * lambert * shadow;
-    let color = albedo * (key + sky + bounce) + light.color * specular + light.sky_color * fresnel * 0.2 * ao;
+    let color = albedo * (key + sky + bounce)
+        + light.color * specular
+        + light.sky_color * fresnel * 0.2 * ao;
     (color, evals)
 }
 
 /// Soft shadow factor in [0, 1] from `p` towards `to_light`: the smallest penumbra ratio
 /// `hardness · d / t` seen along the shadow ray, with d the safe distance at t.
-fn soft_shadow(eval: &mut Evaluator<'_, 1>, hardness: f32, scale: &ShadeScale, p: Vec3, to_light: Vec3) -> (f32, u32) {
+fn soft_shadow(
+    eval: &mut Evaluator<'_, 1>,
+    hardness: f32,
+    scale: &ShadeScale,
+    p: Vec3,
+    to_light: Vec3,
+) -> (f32, u32) {
     let mut res: f32 = 1.0;
     let mut t = 1e-3 * scale.size;
     let t_max = 2.0 * scale.size;

@@ -72,7 +72,10 @@ fn jacobian_matches_central_differences() {
         let mut rng = Rng::new(100 + i as u64);
         let points: Vec<Vec3> = (0..1000).map(|_| brush.centre + rng.cube(2.0)).collect();
         check_jacobian(
-            &format!("kelvinlet {:?} {:?} ν={}", brush.brush, brush.falloff, brush.poisson_ratio),
+            &format!(
+                "kelvinlet {:?} {:?} ν={}",
+                brush.brush, brush.falloff, brush.poisson_ratio
+            ),
             brush,
             points,
             STEP,
@@ -197,7 +200,10 @@ fn support_radius_bounds_the_displacement() {
                 (brush.forward(brush.centre + r) - (brush.centre + r)).length()
             })
             .fold(0.0f32, f32::max);
-        assert!(inside > 0.1 * tolerance, "{brush:?}: {inside} inside {radius}");
+        assert!(
+            inside > 0.1 * tolerance,
+            "{brush:?}: {inside} inside {radius}"
+        );
     }
 }
 
@@ -222,7 +228,11 @@ fn twist_keeps_volume_and_has_a_closed_form_inverse() {
             let back = brush.inverse(x).unwrap();
             assert!((back - p).length() < 1e-5, "D⁻¹(D({p})) = {back}");
             let newton = invert(&brush, x, x, &NewtonOptions::default()).unwrap();
-            assert!((newton.point - p).length() < 1e-4, "{} vs {p}", newton.point);
+            assert!(
+                (newton.point - p).length() < 1e-4,
+                "{} vs {p}",
+                newton.point
+            );
         }
     }
 }
@@ -248,7 +258,10 @@ fn scale_changes_volume_as_its_formula_says() {
         let s = f64::from(sigma);
         let want = (1.0 + s * t).powi(2) * (1.0 + s * (t + r2 * t_r));
         let det = f64::from(brush.eval(r).det());
-        assert!((det - want).abs() < 1e-5, "det J = {det}, want {want} at {r}");
+        assert!(
+            (det - want).abs() < 1e-5,
+            "det J = {det}, want {want} at {r}"
+        );
     }
 }
 
@@ -308,7 +321,10 @@ fn validation_names_the_bad_field() {
         radius: 0.0,
         ..Kelvinlet::default()
     };
-    assert_eq!(limp.validate(&path).unwrap_err().path, "deformers[2].radius");
+    assert_eq!(
+        limp.validate(&path).unwrap_err().path,
+        "deformers[2].radius"
+    );
 }
 
 #[test]
@@ -323,4 +339,69 @@ fn round_trips_through_ron() {
         ron::from_str("(brush: Grab(displacement: (0.0, 1.0, 0.0)), radius: 0.5)").unwrap();
     assert_eq!(short.poisson_ratio, 0.5);
     assert_eq!(short.falloff, Falloff::Single);
+}
+
+#[test]
+fn physical_brushes_match_the_papers_formulas() {
+    // The paper's fields, written out in f64 with its constants a = 1/(4πμ), b = a/(4(1 − ν)),
+    // guard against the traps seen in public code (ε³ for ε² in pinch, a dropped from twist, ν
+    // fixed at 0 in scale). The twist brush is applied as its exact flow, which agrees with the
+    // paper's velocity to first order in the angle: the torque is chosen to give 10⁻³ rad, so the
+    // two differ by about 10⁻³ relatively.
+    let (mu, nu, eps) = (1.3f64, 0.3f64, 0.7f64);
+    let a = 1.0 / (4.0 * std::f64::consts::PI * mu);
+    let b = a / (4.0 * (1.0 - nu));
+    let f = glam::DVec3::new(0.2, -0.5, 0.3);
+    let q = glam::DVec3::new(0.1, 0.3, -0.2) * 1e-2;
+    let s = 0.4f64;
+    let pinch = pinch_matrix().as_dmat3();
+    let paper = |brush: usize, r: glam::DVec3| -> glam::DVec3 {
+        let re = (r.length_squared() + eps * eps).sqrt();
+        let (re3, re5) = (re.powi(3), re.powi(5));
+        match brush {
+            0 => f * ((a - b) / re) + r * (b / re3 * r.dot(f)) + f * (a * eps * eps / (2.0 * re3)),
+            1 => q.cross(r) * -(a * (1.0 / re3 + 1.5 * eps * eps / re5)),
+            2 => r * ((2.0 * b - a) * (1.0 / re3 + 1.5 * eps * eps / re5) * s),
+            _ => {
+                pinch * r * ((2.0 * b - a) / re3)
+                    - (r * (2.0 * b * r.dot(pinch * r)) + pinch * r * (a * eps * eps)) * (1.5 / re5)
+            }
+        }
+    };
+    let brushes = [
+        KelvinletBrush::Grab {
+            displacement: f.as_vec3(),
+        },
+        KelvinletBrush::Twist {
+            rotation: q.as_vec3(),
+        },
+        KelvinletBrush::Scale { rate: s as f32 },
+        KelvinletBrush::Pinch {
+            matrix: pinch_matrix(),
+        },
+    ];
+    let mut rng = Rng::new(9);
+    for (index, brush) in brushes.into_iter().enumerate() {
+        let kelvinlet = Kelvinlet {
+            brush,
+            radius: eps as f32,
+            shear_modulus: mu as f32,
+            poisson_ratio: nu as f32,
+            normalization: Normalization::Physical,
+            ..Kelvinlet::default()
+        };
+        for _ in 0..300 {
+            let r = rng.cube(2.0);
+            let got = (kelvinlet.forward(r) - r).as_dvec3();
+            let want = paper(index, r.as_dvec3());
+            let scale = (0..50)
+                .map(|k| paper(index, glam::DVec3::splat(f64::from(k) * 0.04)).length())
+                .fold(want.length(), f64::max);
+            assert!(
+                (got - want).length() <= 2e-3 * scale + 1e-7,
+                "{:?} at {r}: {got} vs paper {want}",
+                kelvinlet.brush
+            );
+        }
+    }
 }

@@ -1,0 +1,352 @@
+//! Skinning over a skeleton: linear blend (LBS) or dual-quaternion (DQS), with the weight
+//! gradients' share of the Jacobian.
+//!
+//! The scene holds the skeleton ([`Skin`]); [`SkinDeformer`] pairs it with a [`WeightField`] at
+//! run time, since weights are derived data.
+
+use glam::{DMat3, DQuat, DVec3, Mat3, Quat, Vec3};
+use serde::{Deserialize, Serialize};
+
+use super::{Deform, Evaluation, Support, WeightField, outer};
+use crate::validate::{FieldPath, Validate, ValidationError};
+
+/// A rigid transform, `p ↦ rotation · p + translation`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[serde(default)]
+pub struct Pose {
+    /// Translation, applied after the rotation.
+    pub translation: Vec3,
+    /// Rotation as a quaternion; any nonzero length (it is normalized).
+    pub rotation: Quat,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self {
+            translation: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+        }
+    }
+}
+
+/// One joint of a skeleton, placed relative to its parent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[serde(default)]
+pub struct Joint {
+    /// A name for people; not used by the maths.
+    pub name: String,
+    /// Index of the parent joint, which must come earlier in the list; `None` for a root.
+    pub parent: Option<u32>,
+    /// The joint's transform relative to its parent in the rest pose (the undeformed shape).
+    pub rest: Pose,
+    /// The joint's transform relative to its parent in the posed skeleton.
+    pub posed: Pose,
+}
+
+/// How joint transforms are blended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub enum SkinMode {
+    /// Linear blend skinning: a weighted sum of the joints' transformed points.
+    #[default]
+    Lbs,
+    /// Dual-quaternion skinning: blend the joints' dual quaternions, normalize, then transform;
+    /// avoids LBS's collapsing joints.
+    Dqs,
+}
+
+/// A skeleton that deforms space: each joint carries the space near it from its rest transform
+/// to its posed transform.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[serde(default)]
+pub struct Skin {
+    /// The joints, parents before children.
+    pub joints: Vec<Joint>,
+    /// How the joints' transforms are blended.
+    pub mode: SkinMode,
+}
+
+impl Validate for Pose {
+    fn validate(&self, path: &FieldPath) -> Result<(), ValidationError> {
+        path.field("translation").finite_vec(self.translation)?;
+        let rotation = path.field("rotation");
+        if !self.rotation.is_finite() {
+            return Err(rotation.error(format!(
+                "must have finite components, found {}",
+                self.rotation
+            )));
+        }
+        if self.rotation.length() < 1e-6 {
+            return Err(rotation.error(format!(
+                "must not be a zero quaternion, found {}",
+                self.rotation
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Skin {
+    fn validate(&self, path: &FieldPath) -> Result<(), ValidationError> {
+        let joints = path.field("joints");
+        for (index, joint) in self.joints.iter().enumerate() {
+            let at = joints.index(index);
+            if let Some(parent) = joint.parent
+                && parent as usize >= index
+            {
+                return Err(at.field("parent").error(format!(
+                    "must name an earlier joint (below {index}), found {parent}"
+                )));
+            }
+            joint.rest.validate(&at.field("rest"))?;
+            joint.posed.validate(&at.field("posed"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Why a skin could not be paired with its weights.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SkinError {
+    /// The skeleton holds a value that is not allowed.
+    #[error(transparent)]
+    Invalid(#[from] ValidationError),
+    /// The weight field refers to a different number of joints than the skeleton has.
+    #[error("the skeleton has {skin} joints but the weight field has {weights}")]
+    JointCount {
+        /// Joints in the skeleton.
+        skin: usize,
+        /// Joints in the weight field.
+        weights: usize,
+    },
+}
+
+/// A quaternion as scalar and vector parts, for arithmetic on quaternions that need not be unit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Q {
+    w: f32,
+    v: Vec3,
+}
+
+impl Q {
+    fn from_quat(q: Quat) -> Self {
+        Self {
+            w: q.w,
+            v: Vec3::new(q.x, q.y, q.z),
+        }
+    }
+
+    fn mul(self, o: Self) -> Self {
+        Self {
+            w: self.w * o.w - self.v.dot(o.v),
+            v: o.v * self.w + self.v * o.w + self.v.cross(o.v),
+        }
+    }
+
+    fn conj(self) -> Self {
+        Self {
+            w: self.w,
+            v: -self.v,
+        }
+    }
+
+    fn dot(self, o: Self) -> f32 {
+        self.w * o.w + self.v.dot(o.v)
+    }
+
+    fn add_scaled(&mut self, o: Self, k: f32) {
+        self.w += o.w * k;
+        self.v += o.v * k;
+    }
+
+    /// The matrix of `x ↦ vec(q x q*)`: `|q|²` times the rotation of `q / |q|`.
+    fn sandwich(self) -> Mat3 {
+        let (w, v) = (self.w, self.v);
+        Mat3::from_diagonal(Vec3::splat(w * w - v.dot(v)))
+            + outer(v, v * 2.0)
+            + Mat3::from_cols(
+                Vec3::new(0.0, v.z, -v.y),
+                Vec3::new(-v.z, 0.0, v.x),
+                Vec3::new(v.y, -v.x, 0.0),
+            ) * (2.0 * w)
+    }
+
+    /// `vec(a x b*)` for a point `x`.
+    fn sandwich2(a: Self, x: Vec3, b: Self) -> Vec3 {
+        a.mul(Self { w: 0.0, v: x }).mul(b.conj()).v
+    }
+}
+
+/// One joint's motion from rest to posed space, in both forms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Motion {
+    matrix: Mat3,
+    translation: Vec3,
+    real: Q,
+    dual: Q,
+}
+
+/// A skeleton paired with its weight field: the runtime form of a [`Skin`].
+#[derive(Debug, Clone)]
+pub struct SkinDeformer<W> {
+    motions: Vec<Motion>,
+    mode: SkinMode,
+    weights: W,
+}
+
+impl<W: WeightField> SkinDeformer<W> {
+    /// Validates the skeleton and computes each joint's motion `posed ∘ rest⁻¹` (in f64, so that a
+    /// joint at rest gets the identity to within f32 rounding).
+    pub fn new(skin: &Skin, weights: W) -> Result<Self, SkinError> {
+        skin.validate(&FieldPath::root())?;
+        if weights.joint_count() != skin.joints.len() {
+            return Err(SkinError::JointCount {
+                skin: skin.joints.len(),
+                weights: weights.joint_count(),
+            });
+        }
+        let global = |pose: fn(&Joint) -> &Pose| {
+            let mut out: Vec<(DQuat, DVec3)> = Vec::with_capacity(skin.joints.len());
+            for joint in &skin.joints {
+                let local = pose(joint);
+                let rotation = local.rotation.as_dquat().normalize();
+                let translation = local.translation.as_dvec3();
+                out.push(match joint.parent {
+                    Some(parent) => {
+                        let (pr, pt) = out[parent as usize];
+                        (pr * rotation, pr * translation + pt)
+                    }
+                    None => (rotation, translation),
+                });
+            }
+            out
+        };
+        let rest = global(|j| &j.rest);
+        let posed = global(|j| &j.posed);
+        let mut motions: Vec<Motion> = rest
+            .iter()
+            .zip(&posed)
+            .map(|(&(rr, rt), &(pr, pt))| {
+                // posed ∘ rest⁻¹: p ↦ pr (rr⁻¹ (p − rt)) + pt.
+                let rotation = (pr * rr.conjugate()).normalize();
+                let translation = pt - rotation * rt;
+                let real = Q::from_quat(rotation.as_quat());
+                let t = translation.as_vec3();
+                let dual = Q { w: 0.0, v: t }.mul(real);
+                Motion {
+                    matrix: DMat3::from_quat(rotation).as_mat3(),
+                    translation: t,
+                    real,
+                    dual: Q {
+                        w: dual.w * 0.5,
+                        v: dual.v * 0.5,
+                    },
+                }
+            })
+            .collect();
+        // Put every rotation in the hemisphere of the first joint's, so blends take the short way
+        // and the sign choice never changes from point to point (which keeps the map smooth).
+        if let Some(reference) = motions.first().map(|m| m.real) {
+            for m in &mut motions {
+                if m.real.dot(reference) < 0.0 {
+                    m.real = Q {
+                        w: -m.real.w,
+                        v: -m.real.v,
+                    };
+                    m.dual = Q {
+                        w: -m.dual.w,
+                        v: -m.dual.v,
+                    };
+                }
+            }
+        }
+        Ok(Self {
+            motions,
+            mode: skin.mode,
+            weights,
+        })
+    }
+
+    /// Joint `j`'s motion from rest to posed space as a matrix and translation
+    /// (`p ↦ matrix · p + translation`), as uploaded for LBS.
+    pub fn joint_transform(&self, j: usize) -> (Mat3, Vec3) {
+        (self.motions[j].matrix, self.motions[j].translation)
+    }
+
+    /// Joint `j`'s motion as a unit dual quaternion `(real, dual)`, as uploaded for DQS.
+    pub fn joint_dual_quaternion(&self, j: usize) -> (Quat, Quat) {
+        let q = |q: Q| Quat::from_xyzw(q.v.x, q.v.y, q.v.z, q.w);
+        (q(self.motions[j].real), q(self.motions[j].dual))
+    }
+
+    /// The weight field.
+    pub fn weights(&self) -> &W {
+        &self.weights
+    }
+
+    fn eval_lbs(&self, p: Vec3) -> Evaluation {
+        // D = Σ wⱼ yⱼ with yⱼ = Aⱼ x̂ + tⱼ; J = Σ wⱼ Aⱼ + Σ yⱼ ∇wⱼᵀ.
+        let mut position = Vec3::ZERO;
+        let mut jacobian = Mat3::ZERO;
+        self.weights.weights(p, &mut |w| {
+            let m = &self.motions[w.joint as usize];
+            let y = m.matrix * p + m.translation;
+            position += y * w.weight;
+            jacobian += m.matrix * w.weight + outer(y, w.gradient);
+        });
+        Evaluation { position, jacobian }
+    }
+
+    fn eval_dqs(&self, p: Vec3) -> Evaluation {
+        // Blend b = Σ wⱼ qⱼ and its gradient ∂b/∂x̂ₖ = Σ ∂ₖwⱼ qⱼ (real and dual parts).
+        let (mut real, mut dual) = (Q::default(), Q::default());
+        let mut d_real = [Q::default(); 3];
+        let mut d_dual = [Q::default(); 3];
+        self.weights.weights(p, &mut |w| {
+            let m = &self.motions[w.joint as usize];
+            real.add_scaled(m.real, w.weight);
+            dual.add_scaled(m.dual, w.weight);
+            for k in 0..3 {
+                d_real[k].add_scaled(m.real, w.gradient[k]);
+                d_dual[k].add_scaled(m.dual, w.gradient[k]);
+            }
+        });
+        // D = (vec(b x̂ b*) + 2 vec(b_d b*)) / |b|², the normalized blend applied to x̂.
+        let norm = real.dot(real);
+        let sandwich = real.sandwich();
+        let numerator = sandwich * p + dual.mul(real.conj()).v * 2.0;
+        let position = numerator / norm;
+        let mut columns = [Vec3::ZERO; 3];
+        for k in 0..3 {
+            let (dr, dd) = (d_real[k], d_dual[k]);
+            let d_numerator = Q::sandwich2(dr, p, real)
+                + Q::sandwich2(real, p, dr)
+                + (dd.mul(real.conj()).v + dual.mul(dr.conj()).v) * 2.0;
+            let d_norm = 2.0 * real.dot(dr);
+            columns[k] = (d_numerator - position * d_norm) / norm;
+        }
+        Evaluation {
+            position,
+            jacobian: sandwich / norm + Mat3::from_cols(columns[0], columns[1], columns[2]),
+        }
+    }
+}
+
+impl<W: WeightField> Deform for SkinDeformer<W> {
+    fn eval(&self, p: Vec3) -> Evaluation {
+        match self.mode {
+            SkinMode::Lbs => self.eval_lbs(p),
+            SkinMode::Dqs => self.eval_dqs(p),
+        }
+    }
+
+    fn support(&self) -> Support {
+        Support::Everywhere
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,46 @@
+//! The `sinew` command line (and, later, the eframe editor), as a library so end-to-end tests
+//! can drive exactly what the binary runs.
+
+mod heatmap;
+mod render_cmd;
+
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+
+pub use heatmap::colormap;
+
+/// sinew: sculpt, deform and render signed-distance-field shapes.
+#[derive(Parser)]
+#[command(name = "sinew", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (or the embedded default creature) to a PNG.
+    Render(render_cmd::RenderArgs),
+}
+
+/// Runs the command line `args` (the first item is the program name).
+///
+/// Returns an error with a message a person can act on; `--help` and `--version` print and
+/// return `Ok`.
+pub fn run<I, T>(args: I) -> anyhow::Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            e.print()?;
+            return Ok(());
+        }
+        Err(e) => return Err(anyhow::anyhow!("{}", e.render().to_string().trim_end())),
+    };
+    match cli.command {
+        Command::Render(args) => render_cmd::run(&args),
+    }
+}
