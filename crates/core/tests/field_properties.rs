@@ -194,7 +194,8 @@ proptest! {
 /// Independent closed forms for the sphere, capsule and torus.
 #[test]
 fn primitives_match_independent_closed_forms() {
-    let cases: [(Shape, fn(Vec3) -> f32); 3] = [
+    type Case = (Shape, fn(Vec3) -> f32);
+    let cases: [Case; 3] = [
         (Shape::Sphere { radius: 0.7 }, |p| p.length() - 0.7),
         (
             Shape::Capsule {
