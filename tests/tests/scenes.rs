@@ -34,3 +34,20 @@ fn default_creature_has_twenty_to_forty_brushes() {
     let n = Scene::default_scene().brush_count();
     assert!((20..=40).contains(&n), "{n} brushes");
 }
+
+#[test]
+fn the_example_in_the_format_document_loads() {
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/scene-format.md"),
+    )
+    .unwrap();
+    let start = doc
+        .find("```ron\n")
+        .expect("docs/scene-format.md has a ron example")
+        + 7;
+    let end = start + doc[start..].find("```").unwrap();
+    let scene =
+        Scene::from_ron(&doc[start..end], "docs/scene-format.md").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.brushes.len(), 3);
+    assert_eq!(scene.deformers.len(), 1);
+}
