@@ -326,6 +326,9 @@ fn program_to_tree(program: &Program) -> Tree {
                 let d = values.pop().expect("value stack underflow");
                 values.push(d.abs() - k[0]);
             }
+            // A jump taken only where the skipped brush cannot change the value: the tree
+            // computes the same function by evaluating every brush.
+            Op::SkipIfFar => {}
         }
     }
     assert_eq!(values.len(), 1, "a program leaves exactly one value");

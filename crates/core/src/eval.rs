@@ -66,7 +66,11 @@ impl<const N: usize> Evaluator<'_, N> {
         let mut vd = 0usize;
         self.evaluations += N as u64;
 
-        for ins in &program.instrs {
+        let instrs = program.instrs.as_slice();
+        let mut pc = 0;
+        while pc < instrs.len() {
+            let ins = instrs[pc];
+            pc += 1;
             let k = &consts[ins.offset as usize..];
             let color = || Vec3::new(k[0], k[1], k[2]);
             macro_rules! push_primitive {
@@ -231,6 +235,20 @@ impl<const N: usize> Evaluator<'_, N> {
                             let q = rotation * p[l] * frequency + phase;
                             out[l] += amplitude * q.x.sin() * q.y.sin() * q.z.sin();
                         }
+                    }
+                }
+                Op::SkipIfFar => {
+                    let center = Vec3::new(k[0], k[1], k[2]);
+                    let half = Vec3::new(k[3], k[4], k[5]);
+                    let (slope, kk, subtract) = (k[6], k[7], k[8] != 0.0);
+                    let acc = &self.dists[vd - 1];
+                    let far = (0..N).all(|l| {
+                        let d = box_distance(p[l] - center, half);
+                        let needed = if subtract { kk - acc[l] } else { acc[l] + kk };
+                        d > 0.0 && slope * d >= needed
+                    });
+                    if far {
+                        pc = k[9] as usize;
                     }
                 }
                 Op::Shell => {

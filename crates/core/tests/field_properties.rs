@@ -4,7 +4,7 @@
 use glam::{UVec3, Vec3};
 use proptest::prelude::*;
 use sinew_core::brush::{Brush, CsgOp, Displace, Repeat, Shape, Transform};
-use sinew_core::ir::{Program, compile_brushes};
+use sinew_core::ir::{Op, Program, compile_brushes};
 use sinew_core::validate::{FieldPath, Validate};
 
 fn vec3(lo: f32, hi: f32) -> impl Strategy<Value = Vec3> {
@@ -188,6 +188,68 @@ proptest! {
                 "projected point {q} has S = {} (from p = {p}, S(p) = {d})", e1.distance(q));
         }
         prop_assert!(judged * 2 >= points.len(), "only {judged} of {} points judged", points.len());
+    }
+}
+
+/// The same program with every `SkipIfFar` disabled (an infinite box is never "far").
+fn without_culling(program: &Program) -> Program {
+    let mut consts = program.consts.clone();
+    for ins in &program.instrs {
+        if ins.op == Op::SkipIfFar {
+            let o = ins.offset as usize;
+            consts[o + 3..o + 6].fill(f32::INFINITY);
+        }
+    }
+    program.with_consts(consts).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Skipping far brushes never changes the field beyond rounding: values and colours agree
+    /// with the full evaluation to 1e-5 (a few ulps of distances up to ~10).
+    #[test]
+    fn culling_far_brushes_leaves_the_field_unchanged(
+        brushes in scene_brushes(),
+        points in prop::collection::vec(vec3(-5.0, 5.0), 64),
+    ) {
+        let Some(program) = compile(&brushes) else { return Ok(()) };
+        let full = without_culling(&program);
+        let (mut culled, mut exact) = (program.evaluator::<1>(), full.evaluator::<1>());
+        for p in points {
+            let (a, ca) = culled.distance_color(p);
+            let (b, cb) = exact.distance_color(p);
+            prop_assert!((a - b).abs() <= 1e-5 * (1.0 + b.abs()), "at {p}: culled {a}, full {b}");
+            prop_assert!((ca - cb).length() <= 1e-5, "colour at {p}: culled {ca}, full {cb}");
+        }
+    }
+}
+
+#[test]
+fn culling_skips_most_brushes_far_from_the_creature() {
+    use sinew_core::scene::Scene;
+    let program = Scene::default_scene().compile().unwrap();
+    let full = without_culling(&program);
+    let skips = program
+        .instrs
+        .iter()
+        .filter(|i| i.op == Op::SkipIfFar)
+        .count();
+    assert!(skips >= 25, "only {skips} skip points in the creature");
+    // Same values at points around the creature.
+    let (mut a, mut b) = (program.evaluator::<1>(), full.evaluator::<1>());
+    for i in 0..5000 {
+        let f = i as f32;
+        let p = Vec3::new(
+            (f * 0.731).sin() * 3.5,
+            (f * 0.377).cos() * 1.5 + 1.0,
+            (f * 0.193).sin() * 1.5,
+        );
+        let (x, y) = (a.distance(p), b.distance(p));
+        assert!(
+            (x - y).abs() <= 1e-5 * (1.0 + y.abs()),
+            "at {p}: {x} vs {y}"
+        );
     }
 }
 

@@ -22,6 +22,11 @@ struct NodeInfo {
     bounds: Aabb,
     /// Lipschitz bound of the node's world-unit distance as a function of the world point.
     lipschitz: f32,
+    /// Box (parent frame) outside which the field is at least `slope` times the world distance
+    /// to the box: the fact [`Op::SkipIfFar`] relies on.
+    cull: Aabb,
+    /// See `cull`; in (0, 1].
+    slope: f32,
 }
 
 struct Compiler {
@@ -96,6 +101,11 @@ impl Compiler {
         let mut acc: Option<NodeInfo> = None;
         for (i, brush) in brushes.iter().enumerate() {
             let item_path = path.index(i);
+            let skip = (acc.is_some() && brush.op != CsgOp::Intersect).then(|| {
+                let at = self.instrs.len();
+                self.emit(Op::SkipIfFar, &[0.0; 10]);
+                at
+            });
             let node = self.brush(brush, scale, &item_path)?;
             acc = Some(match acc {
                 None => node,
@@ -115,6 +125,25 @@ impl Compiler {
                         self.emit(op, &[]);
                     }
                     self.push_values(&item_path, -1)?;
+                    if let Some(at) = skip {
+                        let offset = self.instrs[at].offset as usize;
+                        let (c, h) = (node.cull.center(), node.cull.size() * 0.5);
+                        let mode = if brush.op == CsgOp::Union { 0.0 } else { 1.0 };
+                        let params = [
+                            c.x,
+                            c.y,
+                            c.z,
+                            h.x,
+                            h.y,
+                            h.z,
+                            // World distance = frame distance × the frame's scale.
+                            node.slope * scale,
+                            k,
+                            mode,
+                            self.instrs.len() as f32,
+                        ];
+                        self.consts[offset..offset + 10].copy_from_slice(&params);
+                    }
                     // A quadratic smooth min or max moves the surface by at most k/4 (at a = b);
                     // k is in world units, the bounds in the list's frame.
                     let grow = k / (4.0 * scale);
@@ -132,6 +161,20 @@ impl Compiler {
                             bounds.expand(grow)
                         },
                         lipschitz: a.lipschitz.max(node.lipschitz),
+                        // min(a, b) ≥ min(slopes)·distance to the union of the boxes; a smooth
+                        // min is at most k/4 lower, hence the growth by k / (4 · slope).
+                        // Subtraction and intersection are at least `a`.
+                        cull: match brush.op {
+                            CsgOp::Union => a
+                                .cull
+                                .union(&node.cull)
+                                .expand(k / (4.0 * scale * a.slope.min(node.slope))),
+                            CsgOp::Intersect | CsgOp::Subtract => a.cull,
+                        },
+                        slope: match brush.op {
+                            CsgOp::Union => a.slope.min(node.slope),
+                            CsgOp::Intersect | CsgOp::Subtract => a.slope,
+                        },
                     }
                 }
             });
@@ -215,6 +258,10 @@ impl Compiler {
                 bounds: all,
                 // The bound value is 1-Lipschitz in world units.
                 lipschitz: inner.lipschitz.max(1.0),
+                // Outside the box of all copies, both the copy's field and the bound value are
+                // at least `slope` times the distance to that box.
+                cull: Aabb::new(inner.cull.min - reach, inner.cull.max + reach),
+                slope: inner.slope,
             }
         } else {
             content_bounds_and_l(self)?
@@ -235,16 +282,23 @@ impl Compiler {
             // Noise is sampled in the brush frame, whose unit is `scale` world units.
             info.lipschitz += l / scale;
             info.bounds = info.bounds.expand(d.amplitude / scale);
+            // The box grown by m contains every point within m of the box, so the field
+            // (lowered by at most the amplitude) stays above slope × distance to the grown box.
+            info.cull = info.cull.expand(d.amplitude / (scale * info.slope));
         }
         if let Some(thickness) = brush.shell {
             self.emit(Op::Shell, &[thickness]);
             info.bounds = info.bounds.expand(thickness / scale);
+            info.cull = info.cull.expand(thickness / (scale * info.slope));
         }
         self.emit(Op::PopPoint, &[]);
         self.push_points(path, -1)?;
         Ok(NodeInfo {
             bounds: info.bounds.transformed(rotation, t.scale, t.translation),
             lipschitz: info.lipschitz,
+            // The world box holds the rotated frame box, so distances to it are no larger.
+            cull: info.cull.transformed(rotation, t.scale, t.translation),
+            slope: info.slope,
         })
     }
 
@@ -289,9 +343,22 @@ impl Compiler {
         };
         self.emit(op, &consts);
         self.push_values(path, 1)?;
+        let bounds = shape.local_bounds().unwrap_or_else(Aabb::everything);
+        let (cull, slope) = match *shape {
+            // (|p/r| − 1)·r_min ≥ (|p| − r_max)·r_min/r_max: a slope of r_min/r_max to the ball
+            // of radius r_max, hence to the cube that holds it.
+            Shape::Ellipsoid { radii } => (
+                Aabb::around(Vec3::ZERO, Vec3::splat(radii.max_element())),
+                radii.min_element() / radii.max_element(),
+            ),
+            // Exact distances exceed the distance to any box holding the shape.
+            _ => (bounds, 1.0),
+        };
         Ok(NodeInfo {
-            bounds: shape.local_bounds().unwrap_or_else(Aabb::everything),
+            bounds,
             lipschitz: 1.0,
+            cull,
+            slope,
         })
     }
 }

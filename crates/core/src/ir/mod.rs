@@ -69,11 +69,18 @@ pub enum Op {
     Displace = 19,
     /// Replaces the top value d by |d| − thickness. Constants: thickness.
     Shell = 20,
+    /// Placed before a brush joined by union or subtraction: when the brush provably cannot
+    /// change the top value `a` — the point lies outside a box outside which the brush's field
+    /// is at least `slope × distance`, and that is ≥ `a + k` (union) or ≥ `k − a` (subtraction)
+    /// — jumps past the brush and its join, leaving `a` as the join would. Constants: box centre
+    /// (3), box half size (3), slope (world units per frame unit), k, mode (0 union,
+    /// 1 subtraction), the instruction index to jump to.
+    SkipIfFar = 21,
 }
 
 impl Op {
     /// Every opcode with its name, in numeric order: the source of the WGSL `OP_*` constants.
-    pub const ALL: [(&'static str, Op); 21] = [
+    pub const ALL: [(&'static str, Op); 22] = [
         ("PUSH_TRANSFORM", Op::PushTransform),
         ("POP_POINT", Op::PopPoint),
         ("REPEAT_BEGIN", Op::RepeatBegin),
@@ -95,6 +102,7 @@ impl Op {
         ("SMOOTH_SUBTRACT", Op::SmoothSubtract),
         ("DISPLACE", Op::Displace),
         ("SHELL", Op::Shell),
+        ("SKIP_IF_FAR", Op::SkipIfFar),
     ];
 
     /// How many constants the op reads; for [`Op::Displace`], `octaves` says how many octaves.
@@ -116,6 +124,7 @@ impl Op {
             Op::SmoothUnion | Op::SmoothIntersect | Op::SmoothSubtract => 1,
             Op::Displace => 1 + 14 * octaves,
             Op::Shell => 1,
+            Op::SkipIfFar => 10,
         }
     }
 }
