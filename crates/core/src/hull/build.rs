@@ -1,0 +1,140 @@
+//! Builds the hull of a program: samples S on a padded grid, offsets it by δ, extracts {S = δ}.
+
+use super::HullMesh;
+use super::grid::Grid;
+use super::tetra;
+use crate::ir::Program;
+use glam::{UVec3, Vec3};
+
+/// Largest [`HullSettings::resolution`] accepted: a hull is a coarse proxy, and beyond this the
+/// grid would take hundreds of megabytes.
+pub const MAX_HULL_RESOLUTION: u32 = 256;
+
+/// How finely to sample the field for the hull.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HullSettings {
+    /// Grid cells along the longest axis of the shape's bounds. The offset δ is proportional to
+    /// the cell size, so a finer grid gives a tighter (and heavier) hull.
+    pub resolution: u32,
+    /// Relative safety margin of the offset: δ = L · h · √3 · (1 + margin). It absorbs the
+    /// rounding of `f32` grid positions and field values; 0 keeps only the bare bound.
+    pub margin: f32,
+}
+
+impl Default for HullSettings {
+    fn default() -> Self {
+        Self {
+            resolution: 32,
+            margin: 0.05,
+        }
+    }
+}
+
+/// Why a hull could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HullError {
+    /// The shape is unbounded, so no finite grid covers it.
+    #[error(
+        "the shape has infinite bounds ({min} to {max}), so no hull can enclose it; \
+         a Plane brush, or a subtraction or intersection that leaves a half-space, makes the \
+         shape unbounded: intersect it with a finite brush"
+    )]
+    Unbounded {
+        /// Smallest corner of the program's bounds.
+        min: Vec3,
+        /// Largest corner of the program's bounds.
+        max: Vec3,
+    },
+    /// The bounds hold no volume, so there is no surface to enclose.
+    #[error("the shape's bounds ({min} to {max}) are empty or have zero size: nothing to enclose")]
+    EmptyBounds {
+        /// Smallest corner of the program's bounds.
+        min: Vec3,
+        /// Largest corner of the program's bounds.
+        max: Vec3,
+    },
+    /// The resolution is zero or above [`MAX_HULL_RESOLUTION`].
+    #[error("hull resolution must be between 1 and {MAX_HULL_RESOLUTION} cells, found {0}")]
+    Resolution(u32),
+    /// The margin is negative or not a number.
+    #[error("hull margin must be a finite number of at least 0, found {0}")]
+    Margin(f32),
+    /// The program's Lipschitz bound cannot size the offset.
+    #[error("the field's Lipschitz bound must be finite and positive, found {0}")]
+    Lipschitz(f32),
+    /// The field evaluated to NaN, so inside and outside cannot be told apart there.
+    #[error("the field is not a number at {0}")]
+    NotANumber(Vec3),
+}
+
+/// Builds the hull of `program`: a closed, outward-wound mesh of {S = δ} that encloses {S ≤ 0}.
+///
+/// The grid has cubic cells of edge h = (longest side of `program.bounds`) / resolution and
+/// covers the bounds grown by δ + h, with δ = L · h · √3 · (1 + margin) and L =
+/// `program.lipschitz`. Vertices of the outer grid layer count as outside whatever the field says,
+/// so the surface is closed even where the field underestimates distance far from the shape. The
+/// enclosure argument is in `docs/hull.md`. A shape with no inside gives an empty mesh.
+pub fn build_hull(program: &Program, settings: &HullSettings) -> Result<HullMesh, HullError> {
+    let bounds = program.bounds;
+    if !bounds.is_finite() {
+        return Err(HullError::Unbounded {
+            min: bounds.min,
+            max: bounds.max,
+        });
+    }
+    let longest = bounds.size().max_element();
+    if bounds.is_empty() || longest <= 0.0 {
+        return Err(HullError::EmptyBounds {
+            min: bounds.min,
+            max: bounds.max,
+        });
+    }
+    if settings.resolution == 0 || settings.resolution > MAX_HULL_RESOLUTION {
+        return Err(HullError::Resolution(settings.resolution));
+    }
+    if !(settings.margin.is_finite() && settings.margin >= 0.0) {
+        return Err(HullError::Margin(settings.margin));
+    }
+    let lipschitz = program.lipschitz;
+    if !(lipschitz.is_finite() && lipschitz > 0.0) {
+        return Err(HullError::Lipschitz(lipschitz));
+    }
+
+    let cell = longest / settings.resolution as f32;
+    let offset = lipschitz * cell * 3f32.sqrt() * (1.0 + settings.margin);
+    let padded = bounds.expand(offset + cell);
+    // Cells per axis, rounded up so the grid reaches past the padded bounds on the far side too.
+    let cells = (padded.size() / cell).ceil().as_uvec3().max(UVec3::ONE);
+    let mut grid = Grid::sample(program, padded.min, cell, cells + 1);
+
+    // f = S − δ, pushed away from zero so no surface vertex lands on a grid vertex (the sign,
+    // which is all the enclosure argument uses, is unchanged), and forced outside on the border.
+    let nudge = offset * 1e-4;
+    for k in 0..grid.dims.z {
+        for j in 0..grid.dims.y {
+            for i in 0..grid.dims.x {
+                let v = UVec3::new(i, j, k);
+                let index = grid.index(v);
+                let s = grid.values[index];
+                if s.is_nan() {
+                    return Err(HullError::NotANumber(grid.point(v)));
+                }
+                let f = s - offset;
+                grid.values[index] = if grid.is_border(v) || f >= 0.0 {
+                    f.max(nudge)
+                } else {
+                    f.min(-nudge)
+                };
+            }
+        }
+    }
+
+    let (undeformed, triangles) = tetra::extract(&grid);
+    Ok(HullMesh {
+        deformed: undeformed.clone(),
+        undeformed,
+        triangles,
+        offset,
+        cell_size: cell,
+    })
+}
