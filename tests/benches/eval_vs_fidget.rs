@@ -329,6 +329,7 @@ fn program_to_tree(program: &Program) -> Tree {
             // A jump taken only where the skipped brush cannot change the value: the tree
             // computes the same function by evaluating every brush.
             Op::SkipIfFar => {}
+            Op::Input => panic!("the default scene's program takes no input"),
         }
     }
     assert_eq!(values.len(), 1, "a program leaves exactly one value");

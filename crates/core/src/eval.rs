@@ -21,6 +21,7 @@ pub struct Evaluator<'a, const N: usize> {
     colors: Vec<[Vec3; N]>,
     /// Number of lane-evaluations run so far (a run of `N` lanes counts `N`).
     pub evaluations: u64,
+    input: ([f32; N], [Vec3; N]),
 }
 
 /// The four tetrahedron directions of the gradient stencil.
@@ -41,6 +42,7 @@ impl Program {
             dists: vec![[0.0; N]; self.value_depth.max(1)],
             colors: vec![[Vec3::ZERO; N]; self.value_depth.max(1)],
             evaluations: 0,
+            input: ([f32::INFINITY; N], [Vec3::ZERO; N]),
         }
     }
 
@@ -56,6 +58,11 @@ impl Program {
 }
 
 impl<const N: usize> Evaluator<'_, N> {
+    /// Sets the value and colour [`Op::Input`] pushes (per lane) in the following runs.
+    pub fn set_input(&mut self, distances: [f32; N], colors: [Vec3; N]) {
+        self.input = (distances, colors);
+    }
+
     /// Distances and (when `COLOR`) colours at `N` points.
     pub fn run<const COLOR: bool>(&mut self, input: [Vec3; N]) -> ([f32; N], [Vec3; N]) {
         let program = self.program;
@@ -250,6 +257,13 @@ impl<const N: usize> Evaluator<'_, N> {
                     if far {
                         pc = k[9] as usize;
                     }
+                }
+                Op::Input => {
+                    self.dists[vd] = self.input.0;
+                    if COLOR {
+                        self.colors[vd] = self.input.1;
+                    }
+                    vd += 1;
                 }
                 Op::Shell => {
                     let out = &mut self.dists[vd - 1];

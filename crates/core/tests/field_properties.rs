@@ -253,6 +253,42 @@ fn culling_skips_most_brushes_far_from_the_creature() {
     }
 }
 
+#[test]
+fn edits_join_onto_the_input_value() {
+    use sinew_core::ir::compile_edits;
+    let ball = Brush::new(Shape::Sphere { radius: 0.5 })
+        .at(Vec3::new(2.0, 0.0, 0.0))
+        .colored(Vec3::Y);
+    let carve = Brush::new(Shape::Sphere { radius: 0.3 }).joined(CsgOp::Subtract, 0.0);
+    let program =
+        compile_edits(&[ball, carve], &FieldPath::root().field("deformed_brushes")).unwrap();
+    assert_eq!(program.lipschitz, 1.0);
+    let mut eval = program.evaluator::<1>();
+    // The input is a unit ball's value at p, as a deformed shape would supply.
+    for p in [
+        Vec3::ZERO,
+        Vec3::new(2.0, 0.1, 0.0),
+        Vec3::new(0.9, 0.0, 0.0),
+        Vec3::new(1.4, 0.3, 0.0),
+    ] {
+        let input = p.length() - 1.0;
+        eval.set_input([input], [Vec3::X]);
+        let (d, c) = eval.distance_color(p);
+        let want = input
+            .min((p - Vec3::new(2.0, 0.0, 0.0)).length() - 0.5)
+            .max(-(p.length() - 0.3));
+        assert!((d - want).abs() < 1e-6, "at {p}: {d} vs {want}");
+        let nearer_edit = (p - Vec3::new(2.0, 0.0, 0.0)).length() - 0.5 < input;
+        if want > -(p.length() - 0.3) {
+            assert_eq!(
+                c,
+                if nearer_edit { Vec3::Y } else { Vec3::X },
+                "colour at {p}"
+            );
+        }
+    }
+}
+
 /// Independent closed forms for the sphere, capsule and torus.
 #[test]
 fn primitives_match_independent_closed_forms() {

@@ -40,6 +40,18 @@ struct Compiler {
 
 /// Compiles `brushes` (joined in order) into a flat program. `path` names the list for errors.
 pub fn compile_brushes(brushes: &[Brush], path: &FieldPath) -> Result<Program, CompileError> {
+    compile(brushes, path, false)
+}
+
+/// Compiles `brushes` as edits joined, in order, onto an input value the caller provides at run
+/// time ([`Op::Input`]; see `Evaluator::set_input`). Used for brushes that live in deformed
+/// space, joined with the deformed shape. The program's Lipschitz bound and bounds cover the
+/// edits only.
+pub fn compile_edits(brushes: &[Brush], path: &FieldPath) -> Result<Program, CompileError> {
+    compile(brushes, path, true)
+}
+
+fn compile(brushes: &[Brush], path: &FieldPath, input: bool) -> Result<Program, CompileError> {
     let mut c = Compiler {
         instrs: Vec::new(),
         consts: Vec::new(),
@@ -48,7 +60,21 @@ pub fn compile_brushes(brushes: &[Brush], path: &FieldPath) -> Result<Program, C
         max_point_depth: 0,
         max_value_depth: 0,
     };
-    let info = c.list(brushes, 1.0, path)?;
+    let start = if input {
+        c.emit(Op::Input, &[]);
+        c.push_values(path, 1)?;
+        // The input's own field is the caller's business: it adds nothing to the edits'
+        // Lipschitz bound or bounds, and is never culled.
+        Some(NodeInfo {
+            bounds: Aabb::empty(),
+            lipschitz: 0.0,
+            cull: Aabb::everything(),
+            slope: 1.0,
+        })
+    } else {
+        None
+    };
+    let info = c.list(brushes, 1.0, path, start)?;
     debug_assert_eq!(c.value_depth, 1);
     Ok(Program {
         instrs: c.instrs,
@@ -97,8 +123,9 @@ impl Compiler {
         brushes: &[Brush],
         scale: f32,
         path: &FieldPath,
+        start: Option<NodeInfo>,
     ) -> Result<NodeInfo, ValidationError> {
-        let mut acc: Option<NodeInfo> = None;
+        let mut acc = start;
         for (i, brush) in brushes.iter().enumerate() {
             let item_path = path.index(i);
             let skip = (acc.is_some() && brush.op != CsgOp::Intersect).then(|| {
@@ -338,7 +365,7 @@ impl Compiler {
             Shape::Ellipsoid { radii } => (Op::Ellipsoid, with(&radii.to_array())),
             Shape::Plane => (Op::Plane, with(&[])),
             Shape::Group { ref brushes } => {
-                return self.list(brushes, scale, &path.field("brushes"));
+                return self.list(brushes, scale, &path.field("brushes"), None);
             }
         };
         self.emit(op, &consts);

@@ -8,7 +8,7 @@
 
 mod compile;
 
-pub use compile::{CompileError, compile_brushes};
+pub use compile::{CompileError, compile_brushes, compile_edits};
 
 use crate::bounds::Aabb;
 
@@ -76,11 +76,14 @@ pub enum Op {
     /// (3), box half size (3), slope (world units per frame unit), k, mode (0 union,
     /// 1 subtraction), the instruction index to jump to.
     SkipIfFar = 21,
+    /// Pushes the value and colour the caller set as input (edits joined onto a deformed
+    /// shape). No constants.
+    Input = 22,
 }
 
 impl Op {
     /// Every opcode with its name, in numeric order: the source of the WGSL `OP_*` constants.
-    pub const ALL: [(&'static str, Op); 22] = [
+    pub const ALL: [(&'static str, Op); 23] = [
         ("PUSH_TRANSFORM", Op::PushTransform),
         ("POP_POINT", Op::PopPoint),
         ("REPEAT_BEGIN", Op::RepeatBegin),
@@ -103,6 +106,7 @@ impl Op {
         ("DISPLACE", Op::Displace),
         ("SHELL", Op::Shell),
         ("SKIP_IF_FAR", Op::SkipIfFar),
+        ("INPUT", Op::Input),
     ];
 
     /// How many constants the op reads; for [`Op::Displace`], `octaves` says how many octaves.
@@ -125,6 +129,7 @@ impl Op {
             Op::Displace => 1 + 14 * octaves,
             Op::Shell => 1,
             Op::SkipIfFar => 10,
+            Op::Input => 0,
         }
     }
 }

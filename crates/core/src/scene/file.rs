@@ -88,12 +88,14 @@ impl Scene {
                 error,
             })?;
         // Compile-time rules (overlapping repeats, nesting depth) are part of validity too.
-        scene.compile().map_err(|e| match e {
+        let invalid = |e| match e {
             crate::ir::CompileError::Invalid(error) => SceneError::Invalid {
                 file: file.to_owned(),
                 error,
             },
-        })?;
+        };
+        scene.compile().map_err(invalid)?;
+        scene.compile_edits().map_err(invalid)?;
         Ok(scene)
     }
 

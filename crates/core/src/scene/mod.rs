@@ -12,7 +12,7 @@ pub use settings::{Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION, RenderSettings, 
 use crate::brush::{Brush, Shape};
 use crate::camera::Camera;
 use crate::deform::Deformer;
-use crate::ir::{CompileError, Program, compile_brushes};
+use crate::ir::{CompileError, Program, compile_brushes, compile_edits};
 use crate::validate::{FieldPath, Validate, ValidationError};
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +48,10 @@ pub struct Scene {
     /// Deformations applied to the shape, in order (`deformers[0]` acts first).
     #[serde(default)]
     pub deformers: Vec<Deformer>,
+    /// Brushes that live in deformed space, joined in order (each by its own op and blend) onto
+    /// the deformed shape: geometry added to a posed shape.
+    #[serde(default)]
+    pub deformed_brushes: Vec<Brush>,
 }
 
 impl Scene {
@@ -65,6 +69,19 @@ impl Scene {
         compile_brushes(&self.brushes, &FieldPath::root().field("brushes"))
     }
 
+    /// Compiles the deformed-space brushes into a program whose input is the deformed shape's
+    /// value; `None` when there are none.
+    pub fn compile_edits(&self) -> Result<Option<Program>, CompileError> {
+        if self.deformed_brushes.is_empty() {
+            return Ok(None);
+        }
+        compile_edits(
+            &self.deformed_brushes,
+            &FieldPath::root().field("deformed_brushes"),
+        )
+        .map(Some)
+    }
+
     /// Number of brushes, counting those inside groups (groups count as brushes too).
     pub fn brush_count(&self) -> usize {
         fn count(list: &[Brush]) -> usize {
@@ -75,7 +92,7 @@ impl Scene {
                 })
                 .sum()
         }
-        count(&self.brushes)
+        count(&self.brushes) + count(&self.deformed_brushes)
     }
 }
 
@@ -102,6 +119,10 @@ impl Validate for Scene {
         }
         for (i, brush) in self.brushes.iter().enumerate() {
             brush.validate(&brushes.index(i))?;
+        }
+        let edits = path.field("deformed_brushes");
+        for (i, brush) in self.deformed_brushes.iter().enumerate() {
+            brush.validate(&edits.index(i))?;
         }
         let deformers = path.field("deformers");
         if self.deformers.len() > MAX_DEFORMERS {
