@@ -62,6 +62,9 @@ pub enum HullError {
     /// The program's Lipschitz bound cannot size the offset.
     #[error("the field's Lipschitz bound must be finite and positive, found {0}")]
     Lipschitz(f32),
+    /// The requested isosurface offset is not a finite number.
+    #[error("isosurface offset must be a finite number, found {0}")]
+    Offset(f32),
     /// The field evaluated to NaN, so inside and outside cannot be told apart there.
     #[error("the field is not a number at {0}")]
     NotANumber(Vec3),
@@ -102,14 +105,62 @@ pub fn build_hull(program: &Program, settings: &HullSettings) -> Result<HullMesh
 
     let cell = longest / settings.resolution as f32;
     let offset = lipschitz * cell * 3f32.sqrt() * (1.0 + settings.margin);
-    let padded = bounds.expand(offset + cell);
+    extract_level_set(program, cell, offset)
+}
+
+/// Extracts the level set {S = `offset`} of `program` by marching tetrahedra on a cubic grid of
+/// `resolution` cells along the longest side of `program.bounds`: an outward-wound closed mesh,
+/// with `deformed` equal to `undeformed`.
+///
+/// [`build_hull`] is this at its offset δ. At offset 0 it is the plain polygonisation of the
+/// surface (the piecewise-linear interpolant's zero set): vertices lie on grid edges where the
+/// interpolated field crosses the level, so they sit within about a cell of the true surface, and
+/// nothing encloses anything. The grid covers the bounds grown by `max(offset, 0)` plus one cell,
+/// and its outer layer counts as outside, so the mesh is closed. A negative offset is allowed
+/// (an inset surface).
+pub fn extract_isosurface(
+    program: &Program,
+    resolution: u32,
+    offset: f32,
+) -> Result<HullMesh, HullError> {
+    let bounds = program.bounds;
+    if !bounds.is_finite() {
+        return Err(HullError::Unbounded {
+            min: bounds.min,
+            max: bounds.max,
+        });
+    }
+    let longest = bounds.size().max_element();
+    if bounds.is_empty() || longest <= 0.0 {
+        return Err(HullError::EmptyBounds {
+            min: bounds.min,
+            max: bounds.max,
+        });
+    }
+    if resolution == 0 || resolution > MAX_HULL_RESOLUTION {
+        return Err(HullError::Resolution(resolution));
+    }
+    if !offset.is_finite() {
+        return Err(HullError::Offset(offset));
+    }
+    extract_level_set(program, longest / resolution as f32, offset)
+}
+
+/// The shared body of [`build_hull`] and [`extract_isosurface`], with validated inputs.
+fn extract_level_set(program: &Program, cell: f32, offset: f32) -> Result<HullMesh, HullError> {
+    let bounds = program.bounds;
+    let padded = bounds.expand(offset.max(0.0) + cell);
     // Cells per axis, rounded up so the grid reaches past the padded bounds on the far side too.
     let cells = (padded.size() / cell).ceil().as_uvec3().max(UVec3::ONE);
     let mut grid = Grid::sample(program, padded.min, cell, cells + 1);
 
     // f = S − δ, pushed away from zero so no surface vertex lands on a grid vertex (the sign,
     // which is all the enclosure argument uses, is unchanged), and forced outside on the border.
-    let nudge = offset * 1e-4;
+    let nudge = if offset > 0.0 {
+        offset * 1e-4
+    } else {
+        cell * 1e-5
+    };
     for k in 0..grid.dims.z {
         for j in 0..grid.dims.y {
             for i in 0..grid.dims.x {

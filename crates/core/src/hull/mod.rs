@@ -28,14 +28,16 @@ mod build;
 mod bvh;
 mod grid;
 mod ray;
+mod subdivide;
 mod tetra;
 
 #[cfg(test)]
 mod tests;
 
-pub use build::{HullError, HullSettings, MAX_HULL_RESOLUTION, build_hull};
+pub use build::{HullError, HullSettings, MAX_HULL_RESOLUTION, build_hull, extract_isosurface};
 pub use bvh::{BvhNode, HullBvh};
 pub use ray::{HullHit, HullInterval, intervals_from_hits};
+pub use subdivide::{SubdivisionCriterion, SubdivisionReport, linearization_error, subdivide};
 
 use crate::deform::Deform;
 use glam::Vec3;

@@ -1,6 +1,10 @@
 //! CPU tracers: plain sphere tracing of the undeformed field ([`sphere`]), shading shared by every
 //! tracer ([`shade`]), and the parallel image loop ([`mod@render`]).
 
+pub mod ground_truth;
+pub mod mesh;
+pub mod method;
+pub mod nlst;
 pub mod render;
 pub mod shade;
 pub mod sphere;

@@ -1,0 +1,185 @@
+//! Every way `sinew render` can draw a scene, behind one entry point, so the CLI, the tests and
+//! the evaluation compare like with like.
+//!
+//! `Undeformed` sphere-traces S and ignores the deformers (the cost floor). The curved-ray
+//! methods (`Naive`, `SmallStep`, `Nlst`, `NlstPlus`) start from the deformed hull — subdivided
+//! where its linearization error shows — and follow each ray through undeformed space. `Mesh`
+//! ray-casts the deformed isosurface mesh; `GroundTruth` is the slow independent reference.
+
+use super::ground_truth::{
+    GroundTruthSettings, ground_truth_depth, ground_truth_twist_depth, newton_inverse,
+};
+use super::mesh::render_mesh;
+use super::nlst::{CurveMethod, NlstSettings, render_curved};
+use super::{RenderJob, render};
+use crate::deform::{Deformer, DeformerStack, SharedWeights, StackError};
+use crate::hull::{HullError, HullSettings, SubdivisionCriterion, build_hull, subdivide};
+use crate::image::Render;
+use crate::ir::CompileError;
+use crate::scene::Scene;
+
+/// A rendering method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Plain sphere tracing of the undeformed field (deformers and edits ignored).
+    Undeformed,
+    /// One Euler step per evaluation of S (the paper's failing baseline).
+    Naive,
+    /// `Naive` with each step scaled by `step_scale` (< 1: smaller, safer, costlier).
+    SmallStep {
+        /// Fraction of the safe step taken.
+        step_scale: f32,
+    },
+    /// The deformed isosurface mesh at `resolution` cells along the longest axis, ray-cast.
+    Mesh {
+        /// Grid cells along the longest axis of the bounds.
+        resolution: u32,
+    },
+    /// Non-linear sphere tracing with the given integrator settings.
+    Nlst(NlstSettings),
+    /// The slow reference: closed form for a single twist, dense marching with Newton inversion
+    /// otherwise.
+    GroundTruth,
+}
+
+impl Method {
+    /// The name `sinew render --method` uses.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Undeformed => "undeformed",
+            Method::Naive => "naive",
+            Method::SmallStep { .. } => "small-step",
+            Method::Mesh { .. } => "mesh",
+            Method::Nlst(s) if s.newton_start && s.drift_correction => "nlst-plus",
+            Method::Nlst(_) => "nlst",
+            Method::GroundTruth => "ground-truth",
+        }
+    }
+}
+
+/// Settings shared by the curved-ray methods.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveOptions {
+    /// Hull resolution and offset margin.
+    pub hull: HullSettings,
+    /// Subdivide hull triangles whose linearization error exceeds this many pixels (0: never).
+    pub subdivision_px: f32,
+    /// Most subdivision levels.
+    pub subdivision_levels: u32,
+}
+
+impl Default for CurveOptions {
+    fn default() -> Self {
+        Self {
+            hull: HullSettings::default(),
+            subdivision_px: 1.0,
+            subdivision_levels: 4,
+        }
+    }
+}
+
+/// A render and what it cost beyond [`Render`]'s per-pixel counts.
+#[derive(Debug, Clone)]
+pub struct MethodRender {
+    /// The image, depth, S evaluations and terminations.
+    pub render: Render,
+    /// The method that made it.
+    pub method: Method,
+    /// Evaluations of D and J by the primary traces.
+    pub deformer_evals_total: u64,
+    /// Hull triangles before subdivision (curved methods) or mesh triangles (`Mesh`).
+    pub triangles_before_subdivision: u64,
+    /// Hull triangles the rays started from (curved methods) or mesh triangles (`Mesh`).
+    pub triangles: u64,
+    /// Pixels whose trace stopped at a fold-over (det J ≤ 0).
+    pub fold_over_pixels: u64,
+    /// Pixels where the reference could not invert D (ground truth only).
+    pub inverse_failures: u64,
+    /// Per pixel linearization error E(p) of the start point (curved methods only).
+    pub start_error: Option<Vec<f32>>,
+}
+
+/// Why a scene could not be rendered.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The brushes did not compile.
+    #[error(transparent)]
+    Compile(#[from] CompileError),
+    /// The deformer stack could not be built (bad values, or a skin without weights).
+    #[error(transparent)]
+    Stack(#[from] StackError),
+    /// The hull or mesh could not be built.
+    #[error(transparent)]
+    Hull(#[from] HullError),
+}
+
+/// Renders `scene` with `method`; `weights` holds one weight field per skin deformer, in order.
+pub fn render_scene(
+    scene: &Scene,
+    method: Method,
+    curve: &CurveOptions,
+    weights: &[SharedWeights],
+    progress: &(dyn Fn(u32) + Sync),
+) -> Result<MethodRender, RenderError> {
+    let program = scene.compile()?;
+    let edits = scene.compile_edits()?;
+    let job = RenderJob::from_scene(scene, &program);
+    let stack = DeformerStack::new(&scene.deformers, weights)?;
+    let mut out = MethodRender {
+        render: Render::new(0, 0),
+        method,
+        deformer_evals_total: 0,
+        triangles_before_subdivision: 0,
+        triangles: 0,
+        fold_over_pixels: 0,
+        inverse_failures: 0,
+        start_error: None,
+    };
+    match method {
+        Method::Undeformed => out.render = render(&job, progress),
+        Method::Naive | Method::SmallStep { .. } | Method::Nlst(_) => {
+            let curve_method = match method {
+                Method::Naive => CurveMethod::Naive { step_scale: 1.0 },
+                Method::SmallStep { step_scale } => CurveMethod::Naive { step_scale },
+                Method::Nlst(settings) => CurveMethod::Nlst(settings),
+                _ => unreachable!("matched above"),
+            };
+            let mut hull = build_hull(&program, &curve.hull)?;
+            hull.deform(&stack);
+            out.triangles_before_subdivision = hull.triangle_count() as u64;
+            if curve.subdivision_px > 0.0 && curve.subdivision_levels > 0 {
+                let criterion = SubdivisionCriterion::for_camera(
+                    &scene.camera,
+                    scene.render.width,
+                    scene.render.height,
+                    curve.subdivision_px,
+                    curve.subdivision_levels,
+                );
+                hull = subdivide(&hull, &stack, &criterion).0;
+            }
+            let (render, stats) =
+                render_curved(&job, edits.as_ref(), &stack, &hull, curve_method, progress);
+            out.render = render;
+            out.triangles = u64::from(stats.hull_triangles);
+            out.deformer_evals_total = stats.deformer_evals_total;
+            out.fold_over_pixels = u64::from(stats.fold_over_pixels);
+            out.start_error = Some(stats.start_error);
+        }
+        Method::Mesh { resolution } => {
+            let (render, stats) = render_mesh(&job, &stack, resolution)?;
+            out.render = render;
+            out.triangles = stats.triangles as u64;
+            out.triangles_before_subdivision = out.triangles;
+        }
+        Method::GroundTruth => {
+            let settings = GroundTruthSettings::default();
+            let truth = match scene.deformers.as_slice() {
+                [Deformer::Twist(twist)] => ground_truth_twist_depth(&job, twist, &settings),
+                _ => ground_truth_depth(&job, &stack, &newton_inverse(&stack), &settings),
+            };
+            out.render = truth.render;
+            out.inverse_failures = truth.inverse_failures;
+        }
+    }
+    Ok(out)
+}

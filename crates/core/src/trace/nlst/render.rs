@@ -1,0 +1,244 @@
+//! The parallel image loop of the curved-ray tracers: hull intervals, tracing, shading.
+
+use super::curve::{CurveField, CurveRay, newton};
+use super::{NlstResult, NlstSettings, naive_trace, nlst_trace};
+use crate::deform::Deform;
+use crate::hull::{HullBvh, HullError, HullMesh, HullSettings, build_hull};
+use crate::image::{Render, Termination};
+use crate::ir::Program;
+use crate::trace::RenderJob;
+use crate::trace::shade::{ShadeScale, background, shade};
+use crate::trace::sphere::TraceLimits;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+
+/// Which curve follower traces each hull interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CurveMethod {
+    /// The hybrid integrator ([`nlst_trace`]).
+    Nlst(NlstSettings),
+    /// One Euler step per evaluation, scaled by `step_scale` ([`naive_trace`]); 1 is `naive`.
+    Naive {
+        /// Fraction of the safe step taken.
+        step_scale: f32,
+    },
+}
+
+/// Totals of a curved render beyond what [`Render`] holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NlstStats {
+    /// Triangles of the hull the rays started from.
+    pub hull_triangles: u32,
+    /// Evaluations of D and J by the primary traces, all pixels.
+    pub deformer_evals_total: u64,
+    /// Pixels whose trace stopped at a fold-over (counted as misses).
+    pub fold_over_pixels: u32,
+    /// Per pixel, the linearization error E(p) = |D(D̃⁻¹(p)) − p| of the first hull entry's start
+    /// point (after Newton refinement when that is on), in scene units; 0 where the ray missed
+    /// the hull.
+    pub start_error: Vec<f32>,
+}
+
+/// Renders `job.program` deformed by `deform`, joined with the deformed-space `edits`, by tracing
+/// curved rays from the intervals of `hull` (whose `deformed` positions must be set).
+///
+/// Each pixel traces its hull intervals in order; the first hit wins. A ray that starts inside
+/// the hull starts at `deform.invert(origin, origin)` and skips that interval if Newton fails.
+/// Shading uses the deformed-space normal `normalize(J⁻ᵀ ∇S(x̂))` (by central differences of the
+/// combined field in deformed space when there are edits) and the albedo at the hit, with
+/// shadows and ambient occlusion **off**: those would need curved shadow rays.
+pub fn render_curved(
+    job: &RenderJob<'_>,
+    edits: Option<&Program>,
+    deform: &(dyn Deform + Sync),
+    hull: &HullMesh,
+    method: CurveMethod,
+    progress: &(dyn Fn(u32) + Sync),
+) -> (Render, NlstStats) {
+    let program = job.program;
+    let bvh = HullBvh::build(hull);
+    let (w, h) = (job.settings.width, job.settings.height);
+    let rays = job.camera.rays(w, h);
+    let limits = TraceLimits {
+        lipschitz: program.lipschitz,
+        hit_per_distance: job.settings.hit_threshold * rays.pixel_angle(),
+        max_iterations: job.settings.max_iterations,
+    };
+    let size = program.bounds.size().length();
+    let scale = ShadeScale {
+        size,
+        lipschitz: program.lipschitz,
+    };
+    let light = crate::scene::Light {
+        shadow_hardness: 0.0,
+        ambient_occlusion: false,
+        ..job.light.clone()
+    };
+    let mut out = Render::new(w, h);
+    let mut start_error = vec![0.0f32; (w * h) as usize];
+    let rows_done = AtomicU32::new(0);
+    let deformer_total = AtomicU64::new(0);
+    let folds = AtomicU32::new(0);
+    let origin = rays.origin();
+    out.color
+        .par_chunks_mut(w as usize)
+        .zip(out.depth.par_chunks_mut(w as usize))
+        .zip(out.evals.par_chunks_mut(w as usize))
+        .zip(out.shading_evals.par_chunks_mut(w as usize))
+        .zip(out.termination.par_chunks_mut(w as usize))
+        .zip(start_error.par_chunks_mut(w as usize))
+        .enumerate()
+        .for_each(|(j, (((((color, depth), evals), shading), term), err))| {
+            let mut e1 = program.evaluator::<1>();
+            let mut e4 = program.evaluator::<4>();
+            let mut edits_eval = edits.map(|p| p.evaluator::<1>());
+            let mut field = CurveField {
+                base: &mut e1,
+                edits: edits_eval.as_mut(),
+                edits_lipschitz: edits.map_or(0.0, |p| p.lipschitz),
+            };
+            let (mut hits, mut intervals) = (Vec::new(), Vec::new());
+            let mut row_deformer = 0u64;
+            for i in 0..w as usize {
+                let dir = rays.direction(i as u32, j as u32);
+                bvh.intervals(
+                    origin,
+                    dir,
+                    job.settings.max_distance,
+                    &mut hits,
+                    &mut intervals,
+                );
+                let mut found: Option<NlstResult> = None;
+                for (k, iv) in intervals.iter().enumerate() {
+                    let start = match iv.entry {
+                        Some(hit) => hit.undeformed_point(hull),
+                        None => match deform.invert(origin, origin) {
+                            Ok(inv) => inv.point,
+                            Err(_) => continue,
+                        },
+                    };
+                    let ray = CurveRay {
+                        origin,
+                        dir,
+                        t_start: iv.start,
+                        t_end: iv.end,
+                    };
+                    let r = match method {
+                        CurveMethod::Nlst(settings) => {
+                            nlst_trace(&mut field, deform, &ray, start, &limits, &settings)
+                        }
+                        CurveMethod::Naive { step_scale } => {
+                            naive_trace(&mut field, deform, &ray, start, &limits, step_scale)
+                        }
+                    };
+                    if k == 0 {
+                        // E(p) of the start point actually used (Newton-refined when on).
+                        let refined = match method {
+                            CurveMethod::Nlst(s) if s.newton_start && r.sdf_evals > 0 => {
+                                newton(deform, start, origin + dir * iv.start, 3).0
+                            }
+                            _ => start,
+                        };
+                        err[i] = (deform.forward(refined) - (origin + dir * iv.start)).length();
+                    }
+                    evals[i] += r.sdf_evals;
+                    row_deformer += u64::from(r.deformer_evals);
+                    if r.fold_over {
+                        folds.fetch_add(1, Ordering::Relaxed);
+                    }
+                    term[i] = r.termination;
+                    if r.termination == Termination::Hit {
+                        found = Some(r);
+                        break;
+                    }
+                }
+                let Some(r) = found else {
+                    color[i] = background(&light, dir);
+                    continue;
+                };
+                depth[i] = r.t;
+                let p = origin + dir * r.t;
+                let footprint = rays.pixel_angle() * r.t;
+                let step = (0.5 * footprint).max(1e-5 * size);
+                let e = deform.eval(r.x_hat);
+                row_deformer += 1;
+                let n = if field.edits.is_some() {
+                    edited_normal(&mut field, deform, r.x_hat, p, step, &mut row_deformer)
+                } else {
+                    let g = e4.gradient(r.x_hat, step);
+                    e.jacobian.inverse().transpose() * g
+                }
+                .normalize_or(-dir);
+                let albedo = field.value_color(r.x_hat, p).1;
+                let (c, se) = shade(field.base, &light, &scale, p, n, albedo, dir);
+                color[i] = c;
+                shading[i] = se + 5;
+            }
+            deformer_total.fetch_add(row_deformer, Ordering::Relaxed);
+            let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(done);
+        });
+    let stats = NlstStats {
+        hull_triangles: hull.triangle_count() as u32,
+        deformer_evals_total: deformer_total.into_inner(),
+        fold_over_pixels: folds.into_inner(),
+        start_error,
+    };
+    (out, stats)
+}
+
+/// Gradient of the combined field in deformed space by central differences on a tetrahedron,
+/// each sample's undeformed point found by Newton from the hit's.
+fn edited_normal(
+    field: &mut CurveField<'_, '_>,
+    deform: &dyn Deform,
+    x_hat: Vec3,
+    p: Vec3,
+    h: f32,
+    deformer_evals: &mut u64,
+) -> Vec3 {
+    const TETRAHEDRON: [Vec3; 4] = [
+        Vec3::new(1.0, -1.0, -1.0),
+        Vec3::new(-1.0, -1.0, 1.0),
+        Vec3::new(-1.0, 1.0, -1.0),
+        Vec3::new(1.0, 1.0, 1.0),
+    ];
+    let mut g = Vec3::ZERO;
+    for e in TETRAHEDRON {
+        let q = p + e * h;
+        let mut x = x_hat;
+        for _ in 0..4 {
+            let ev = deform.eval(x);
+            *deformer_evals += 1;
+            let step = ev.jacobian.inverse() * (ev.position - q);
+            if !step.is_finite() {
+                break;
+            }
+            x -= step;
+        }
+        g += e * field.value(x, q);
+    }
+    g / (4.0 * h)
+}
+
+/// Renders with [`render_curved`] and [`CurveMethod::Nlst`], building the (unsubdivided) hull of
+/// `job.program` with `hull_settings` and deforming it first.
+pub fn render_nlst(
+    job: &RenderJob<'_>,
+    deform: &(dyn Deform + Sync),
+    hull_settings: &HullSettings,
+    settings: &NlstSettings,
+    progress: &(dyn Fn(u32) + Sync),
+) -> Result<(Render, NlstStats), HullError> {
+    let mut hull = build_hull(job.program, hull_settings)?;
+    hull.deform(deform);
+    Ok(render_curved(
+        job,
+        None,
+        deform,
+        &hull,
+        CurveMethod::Nlst(*settings),
+        progress,
+    ))
+}
