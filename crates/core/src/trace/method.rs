@@ -139,8 +139,16 @@ pub fn render_scene(
         Method::Undeformed => out.render = render(&job, progress),
         Method::Naive | Method::SmallStep { .. } | Method::Nlst(_) => {
             let curve_method = match method {
-                Method::Naive => CurveMethod::Naive { step_scale: 1.0 },
-                Method::SmallStep { step_scale } => CurveMethod::Naive { step_scale },
+                // The same Newton-refined start point as nlst, so the comparison isolates how
+                // each follows the curve.
+                Method::Naive => CurveMethod::Naive {
+                    step_scale: 1.0,
+                    newton_start: true,
+                },
+                Method::SmallStep { step_scale } => CurveMethod::Naive {
+                    step_scale,
+                    newton_start: true,
+                },
                 Method::Nlst(settings) => CurveMethod::Nlst(settings),
                 _ => unreachable!("matched above"),
             };

@@ -271,7 +271,8 @@ pub fn nlst_trace(
 
 /// The naive baseline (the paper's Fig. 5a, and 5b with `step_scale < 1`): one Euler step per
 /// evaluation, `x̂ ← x̂ + step_scale · d · v/|v|`, `t ← t + step_scale · d / |v|`, with `d = f/L`.
-/// It leaves the true curve wherever the ray bends within a step.
+/// It leaves the true curve wherever the ray bends within a step. With `newton_start` the start
+/// point is refined as [`nlst_trace`] refines it, so a comparison isolates the integrator.
 pub fn naive_trace(
     field: &mut CurveField<'_, '_>,
     deform: &dyn Deform,
@@ -279,6 +280,7 @@ pub fn naive_trace(
     start_undeformed: Vec3,
     limits: &TraceLimits,
     step_scale: f32,
+    newton_start: bool,
 ) -> NlstResult {
     let (origin, dir) = (ray.origin, ray.dir);
     let mut out = NlstResult {
@@ -290,6 +292,11 @@ pub fn naive_trace(
         fold_over: false,
     };
     let (mut x, mut t) = (start_undeformed, ray.t_start);
+    if newton_start {
+        let (refined, evals) = newton(deform, x, origin + dir * t, 3);
+        x = refined;
+        out.deformer_evals += evals;
+    }
     for _ in 0..limits.max_iterations {
         out.x_hat = x;
         out.t = t;

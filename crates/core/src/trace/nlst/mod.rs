@@ -42,14 +42,15 @@ impl Default for NlstSettings {
             rk_tolerance: 0.1,
             euler_below: 1e-2,
             max_substeps: 64,
-            newton_start: false,
+            newton_start: true,
             drift_correction: false,
         }
     }
 }
 
 impl NlstSettings {
-    /// The `nlst-plus` variant: Newton start refinement and drift correction on.
+    /// The `nlst-plus` variant: drift correction on as well as the Newton start refinement (which
+    /// plain `nlst` uses too, since the evaluation shows it pays).
     pub fn plus() -> Self {
         Self {
             newton_start: true,

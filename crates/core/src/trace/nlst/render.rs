@@ -22,6 +22,8 @@ pub enum CurveMethod {
     Naive {
         /// Fraction of the safe step taken.
         step_scale: f32,
+        /// Refine the start point by Newton as `nlst` does.
+        newton_start: bool,
     },
 }
 
@@ -128,14 +130,28 @@ pub fn render_curved(
                         CurveMethod::Nlst(settings) => {
                             nlst_trace(&mut field, deform, &ray, start, &limits, &settings)
                         }
-                        CurveMethod::Naive { step_scale } => {
-                            naive_trace(&mut field, deform, &ray, start, &limits, step_scale)
-                        }
+                        CurveMethod::Naive {
+                            step_scale,
+                            newton_start,
+                        } => naive_trace(
+                            &mut field,
+                            deform,
+                            &ray,
+                            start,
+                            &limits,
+                            step_scale,
+                            newton_start,
+                        ),
                     };
                     if k == 0 {
                         // E(p) of the start point actually used (Newton-refined when on).
                         let refined = match method {
-                            CurveMethod::Nlst(s) if s.newton_start && r.sdf_evals > 0 => {
+                            CurveMethod::Nlst(NlstSettings {
+                                newton_start: true, ..
+                            })
+                            | CurveMethod::Naive {
+                                newton_start: true, ..
+                            } if r.sdf_evals > 0 => {
                                 newton(deform, start, origin + dir * iv.start, 3).0
                             }
                             _ => start,
