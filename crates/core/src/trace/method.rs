@@ -12,8 +12,11 @@ use super::ground_truth::{
 use super::mesh::render_mesh;
 use super::nlst::{CurveMethod, NlstSettings, render_curved};
 use super::{RenderJob, render};
+use crate::brush::CsgOp;
 use crate::deform::{Deformer, DeformerStack, SharedWeights, StackError};
-use crate::hull::{HullError, HullSettings, SubdivisionCriterion, build_hull, subdivide};
+use crate::hull::{
+    HullError, HullSettings, SubdivisionCriterion, build_hull, extract_isosurface, subdivide,
+};
 use crate::image::Render;
 use crate::ir::CompileError;
 use crate::scene::Scene;
@@ -153,6 +156,13 @@ pub fn render_scene(
                 _ => unreachable!("matched above"),
             };
             let mut hull = build_hull(&program, &curve.hull)?;
+            let reach = edit_blend_reach(scene);
+            if reach > 0.0 {
+                // Outside a hull at offset δ + reach, S > 1.25·k for every smoothly unioned
+                // edit, so no blend of an edit with the shape reaches past it: there the edits
+                // alone give the surface (see `nlst::render_curved`).
+                hull = extract_isosurface(&program, curve.hull.resolution, hull.offset + reach)?;
+            }
             hull.deform(&stack);
             out.triangles_before_subdivision = hull.triangle_count() as u64;
             if curve.subdivision_px > 0.0 && curve.subdivision_levels > 0 {
@@ -190,4 +200,17 @@ pub fn render_scene(
         }
     }
     Ok(out)
+}
+
+/// How far beyond the shape's surface a smooth union with a deformed-space edit can move the
+/// combined surface: a quadratic smooth min of the shape's value a and an edit's b is zero with
+/// b > 0 only where a < 1.25·k (it is at least min(a, b) − k/4 and equals b once a − b ≥ k).
+/// Subtractions and intersections never add surface outside the shape.
+fn edit_blend_reach(scene: &Scene) -> f32 {
+    scene
+        .deformed_brushes
+        .iter()
+        .filter(|b| b.op == CsgOp::Union)
+        .map(|b| 1.25 * b.blend)
+        .fold(0.0, f32::max)
 }

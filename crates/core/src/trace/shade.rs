@@ -8,6 +8,18 @@ use crate::eval::Evaluator;
 use crate::scene::Light;
 use glam::Vec3;
 
+/// A field shading can march: the undeformed program, or a deformed one sampled through D⁻¹.
+pub trait ShadingField {
+    /// A value whose magnitude divided by [`ShadeScale::lipschitz`] is a safe distance at `p`.
+    fn distance(&mut self, p: Vec3) -> f32;
+}
+
+impl ShadingField for Evaluator<'_, 1> {
+    fn distance(&mut self, p: Vec3) -> f32 {
+        Evaluator::distance(self, p)
+    }
+}
+
 /// Colour of the background seen along `dir`.
 pub fn background(light: &Light, dir: Vec3) -> Vec3 {
     let up = dir.y.clamp(0.0, 1.0).powf(0.6);
@@ -26,7 +38,7 @@ pub struct ShadeScale {
 /// Colour of the surface point `p` with unit normal `n`, albedo `albedo`, seen along `view_dir`.
 /// Returns the colour and the SDF evaluations shading used.
 pub fn shade(
-    eval: &mut Evaluator<'_, 1>,
+    eval: &mut impl ShadingField,
     light: &Light,
     scale: &ShadeScale,
     p: Vec3,
@@ -72,7 +84,7 @@ pub fn shade(
 /// Soft shadow factor in [0, 1] from `p` towards `to_light`: the smallest penumbra ratio
 /// `hardness · d / t` seen along the shadow ray, with d the safe distance at t.
 fn soft_shadow(
-    eval: &mut Evaluator<'_, 1>,
+    eval: &mut impl ShadingField,
     hardness: f32,
     scale: &ShadeScale,
     p: Vec3,
@@ -100,7 +112,7 @@ fn soft_shadow(
 
 /// Ambient occlusion in [0, 1] from five samples along the normal: how much nearer the surface is
 /// than the sample distance.
-fn occlusion(eval: &mut Evaluator<'_, 1>, scale: &ShadeScale, p: Vec3, n: Vec3) -> (f32, u32) {
+fn occlusion(eval: &mut impl ShadingField, scale: &ShadeScale, p: Vec3, n: Vec3) -> (f32, u32) {
     let mut occ = 0.0;
     let mut weight = 1.0;
     let step = 0.02 * scale.size;

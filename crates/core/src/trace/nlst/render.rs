@@ -45,11 +45,17 @@ pub struct NlstStats {
 /// Renders `job.program` deformed by `deform`, joined with the deformed-space `edits`, by tracing
 /// curved rays from the intervals of `hull` (whose `deformed` positions must be set).
 ///
+/// Inside hull intervals the traced value joins the edits onto S(x̂); outside them the shape is
+/// absent and the edits alone are sphere-traced along the straight ray. That is exact when the
+/// hull lies far enough out that no smooth union of an edit with the shape reaches past it —
+/// [`crate::trace::method::render_scene`] builds such a hull.
+///
 /// Each pixel traces its hull intervals in order; the first hit wins. A ray that starts inside
 /// the hull starts at `deform.invert(origin, origin)` and skips that interval if Newton fails.
 /// Shading uses the deformed-space normal `normalize(J⁻ᵀ ∇S(x̂))` (by central differences of the
-/// combined field in deformed space when there are edits) and the albedo at the hit, with
-/// shadows and ambient occlusion **off**: those would need curved shadow rays.
+/// combined field in deformed space when there are edits), the albedo at the hit, and the same
+/// lights as the undeformed renderer, its soft shadows and occlusion marching the deformed field
+/// through D⁻¹ (see `DeformedShadingField`).
 pub fn render_curved(
     job: &RenderJob<'_>,
     edits: Option<&Program>,
@@ -67,16 +73,16 @@ pub fn render_curved(
         hit_per_distance: job.settings.hit_threshold * rays.pixel_angle(),
         max_iterations: job.settings.max_iterations,
     };
+    let gap_limits = TraceLimits {
+        lipschitz: edits.map_or(1.0, |p| p.lipschitz.max(1e-6)),
+        ..limits
+    };
     let size = program.bounds.size().length();
     let scale = ShadeScale {
         size,
-        lipschitz: program.lipschitz,
+        lipschitz: program.lipschitz.max(edits.map_or(0.0, |p| p.lipschitz)),
     };
-    let light = crate::scene::Light {
-        shadow_hardness: 0.0,
-        ambient_occlusion: false,
-        ..job.light.clone()
-    };
+    let light = job.light.clone();
     let mut out = Render::new(w, h);
     let mut start_error = vec![0.0f32; (w * h) as usize];
     let rows_done = AtomicU32::new(0);
@@ -100,7 +106,15 @@ pub fn render_curved(
                 edits: edits_eval.as_mut(),
                 edits_lipschitz: edits.map_or(0.0, |p| p.lipschitz),
             };
-            let (mut hits, mut intervals) = (Vec::new(), Vec::new());
+            let (mut hits, mut intervals, mut gaps) = (Vec::new(), Vec::new(), Vec::new());
+            // The edits alone (the deformed shape absent: a huge input; not +inf, which smooth
+            // joins would turn into inf · 0), for stretches outside the hull, which encloses
+            // the deformed shape.
+            let mut gap_eval = edits.map(|p| {
+                let mut e = p.evaluator::<1>();
+                e.set_input([ABSENT], [Vec3::ZERO]);
+                e
+            });
             let mut row_deformer = 0u64;
             for i in 0..w as usize {
                 let dir = rays.direction(i as u32, j as u32);
@@ -112,7 +126,32 @@ pub fn render_curved(
                     &mut intervals,
                 );
                 let mut found: Option<NlstResult> = None;
+                // Stretches of the ray outside the hull where the edits may still be hit.
+                gaps.clear();
+                if let Some((e0, e1)) = edits
+                    .and_then(|p| p.bounds.ray_interval(origin, dir))
+                    .map(|(a, b)| (a, b.min(job.settings.max_distance)))
+                {
+                    edit_gaps(&intervals, e0, e1, &mut gaps);
+                }
+                let mut gap = 0;
                 for (k, iv) in intervals.iter().enumerate() {
+                    // Gaps before this interval come first along the ray.
+                    if let Some(hit) = trace_gaps(
+                        &mut gaps,
+                        &mut gap,
+                        iv.start,
+                        gap_eval.as_mut(),
+                        &gap_limits,
+                        origin,
+                        dir,
+                    ) {
+                        evals[i] += hit.evals;
+                        if hit.termination == Termination::Hit {
+                            found = Some(gap_hit(deform, hit, origin, dir));
+                            break;
+                        }
+                    }
                     let start = match iv.entry {
                         Some(hit) => hit.undeformed_point(hull),
                         None => match deform.invert(origin, origin) {
@@ -169,6 +208,23 @@ pub fn render_curved(
                         break;
                     }
                 }
+                if found.is_none()
+                    && let Some(hit) = trace_gaps(
+                        &mut gaps,
+                        &mut gap,
+                        f32::INFINITY,
+                        gap_eval.as_mut(),
+                        &gap_limits,
+                        origin,
+                        dir,
+                    )
+                {
+                    evals[i] += hit.evals;
+                    term[i] = hit.termination;
+                    if hit.termination == Termination::Hit {
+                        found = Some(gap_hit(deform, hit, origin, dir));
+                    }
+                }
                 let Some(r) = found else {
                     color[i] = background(&light, dir);
                     continue;
@@ -187,7 +243,13 @@ pub fn render_curved(
                 }
                 .normalize_or(-dir);
                 let albedo = field.value_color(r.x_hat, p).1;
-                let (c, se) = shade(field.base, &light, &scale, p, n, albedo, dir);
+                let mut shading_field = DeformedShadingField {
+                    field: &mut field,
+                    deform,
+                    guess: r.x_hat,
+                    last: 0.0,
+                };
+                let (c, se) = shade(&mut shading_field, &light, &scale, p, n, albedo, dir);
                 color[i] = c;
                 shading[i] = se + 5;
             }
@@ -202,6 +264,120 @@ pub fn render_curved(
         start_error,
     };
     (out, stats)
+}
+
+/// The value standing for "no deformed shape here" in the edits' input.
+const ABSENT: f32 = 1e30;
+
+/// The parts of `[e0, e1]` outside every hull interval, in order.
+fn edit_gaps(intervals: &[crate::hull::HullInterval], e0: f32, e1: f32, out: &mut Vec<(f32, f32)>) {
+    let mut t = e0;
+    for iv in intervals {
+        if iv.start > t {
+            out.push((t, iv.start.min(e1)));
+        }
+        t = t.max(iv.end);
+        if t >= e1 {
+            return;
+        }
+    }
+    if t < e1 {
+        out.push((t, e1));
+    }
+}
+
+/// Sphere-traces the edits alone over the gaps that start before `before`, from `*next` on;
+/// returns the first hit, or the last miss's cost.
+fn trace_gaps(
+    gaps: &mut [(f32, f32)],
+    next: &mut usize,
+    before: f32,
+    eval: Option<&mut crate::eval::Evaluator<'_, 1>>,
+    limits: &TraceLimits,
+    origin: Vec3,
+    dir: Vec3,
+) -> Option<crate::trace::sphere::TraceResult> {
+    let eval = eval?;
+    let mut cost = 0;
+    while *next < gaps.len() && gaps[*next].0 < before {
+        let (a, b) = gaps[*next];
+        *next += 1;
+        if b <= a {
+            continue;
+        }
+        let mut r = crate::trace::sphere::sphere_trace(eval, origin, dir, a, b, limits);
+        r.evals += cost;
+        cost = r.evals;
+        if r.termination == Termination::Hit {
+            return Some(r);
+        }
+    }
+    (cost > 0).then_some(crate::trace::sphere::TraceResult {
+        t: before,
+        termination: Termination::Miss,
+        evals: cost,
+    })
+}
+
+/// A hit on an edit outside the hull, as a curve-trace result (x̂ = D⁻¹ of the hit by Newton).
+fn gap_hit(
+    deform: &dyn Deform,
+    hit: crate::trace::sphere::TraceResult,
+    origin: Vec3,
+    dir: Vec3,
+) -> NlstResult {
+    let p = origin + dir * hit.t;
+    let x_hat = deform.invert(p, p).map_or(p, |inv| inv.point);
+    NlstResult {
+        t: hit.t,
+        x_hat,
+        termination: Termination::Hit,
+        sdf_evals: 0,
+        deformer_evals: 0,
+        fold_over: false,
+    }
+}
+
+/// The deformed field as shading samples it: at a deformed point p, x̂ = D⁻¹(p) by Newton
+/// continued from the previous sample (shadow and occlusion samples move a little at a time),
+/// and the value `S(x̂) / ‖J⁻¹‖_F`, a local bound on the deformed-space distance (moving δ in
+/// deformed space moves x̂ by at most ‖J⁻¹‖·δ), joined with the edits when there are any.
+/// Where Newton fails the last good value is kept. Shadows and occlusion are approximations
+/// in any renderer; this one errs towards lighter shadows where the local bound is loose.
+struct DeformedShadingField<'f, 'a, 'p> {
+    field: &'f mut CurveField<'a, 'p>,
+    deform: &'f dyn Deform,
+    guess: Vec3,
+    last: f32,
+}
+
+impl crate::trace::shade::ShadingField for DeformedShadingField<'_, '_, '_> {
+    fn distance(&mut self, p: Vec3) -> f32 {
+        let (x, _) = newton(self.deform, self.guess, p, 4);
+        let e = self.deform.eval(x);
+        if (e.position - p).length() > 1e-3 * (1.0 + p.length()) || e.is_fold_over() {
+            return self.last;
+        }
+        self.guess = x;
+        let stretch = e
+            .jacobian
+            .inverse()
+            .to_cols_array()
+            .iter()
+            .map(|v| v * v)
+            .sum::<f32>()
+            .sqrt();
+        let s = self.field.base.distance(x) / stretch.max(1e-6);
+        let value = match self.field.edits.as_deref_mut() {
+            None => s,
+            Some(edits) => {
+                edits.set_input([s], [Vec3::ZERO]);
+                edits.distance(p)
+            }
+        };
+        self.last = value;
+        value
+    }
 }
 
 /// Gradient of the combined field in deformed space by central differences on a tetrahedron,

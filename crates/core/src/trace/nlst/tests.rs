@@ -157,3 +157,89 @@ fn identity_twist_matches_plain_sphere_tracing() {
     assert!(mismatch as f32 <= 0.01 * nlst.depth.len() as f32);
     assert!(worst <= 8.0, "worst depth difference {worst} hit distances");
 }
+
+/// Deformed-space edits: under the identity deformation, NLST of the shape plus its edits must
+/// match plain sphere tracing of the same brushes compiled as one list. Tolerance: both stop
+/// within their hit distance of the surface, so depths agree to a few hit distances; pixels on
+/// silhouettes (within one pixel of the other answer) may flip.
+#[test]
+fn edits_after_deformation_match_one_compiled_list_under_identity() {
+    use crate::brush::CsgOp;
+    use crate::deform::Deformer;
+    use crate::scene::Scene;
+    use crate::trace::method::{CurveOptions, Method, render_scene};
+    let base = vec![Brush::new(Shape::Sphere { radius: 0.8 }).colored(Vec3::X)];
+    let edits = vec![
+        Brush::new(Shape::Box {
+            half_size: Vec3::new(0.4, 0.4, 0.4),
+        })
+        .at(Vec3::new(0.8, 0.3, 0.0))
+        .joined(CsgOp::Union, 0.2),
+        Brush::new(Shape::Sphere { radius: 0.35 })
+            .at(Vec3::new(-0.4, 0.4, 0.6))
+            .joined(CsgOp::Subtract, 0.05),
+    ];
+    let camera = Camera {
+        eye: Vec3::new(0.5, 1.0, 4.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 45.0,
+    };
+    let settings = RenderSettings {
+        width: 64,
+        height: 64,
+        max_iterations: 512,
+        hit_threshold: 0.05,
+        max_distance: 20.0,
+    };
+    let edited = Scene {
+        version: 1,
+        camera,
+        light: Light::default(),
+        render: settings.clone(),
+        brushes: base.clone(),
+        deformers: vec![Deformer::Twist(half_turn(0.0))],
+        deformed_brushes: edits.clone(),
+    };
+    let combined = Scene {
+        brushes: base.into_iter().chain(edits).collect(),
+        deformers: Vec::new(),
+        deformed_brushes: Vec::new(),
+        ..edited.clone()
+    };
+    let options = CurveOptions::default();
+    let nlst = render_scene(
+        &edited,
+        Method::Nlst(NlstSettings::default()),
+        &options,
+        &[],
+        &|_| {},
+    )
+    .unwrap();
+    let plain = render_scene(&combined, Method::Undeformed, &options, &[], &|_| {}).unwrap();
+    let rays = camera.rays(64, 64);
+    let (mut flips, mut hits) = (0, 0);
+    for k in 0..64 * 64 {
+        let (a, b) = (nlst.render.depth[k], plain.render.depth[k]);
+        match (a.is_finite(), b.is_finite()) {
+            (true, true) => {
+                hits += 1;
+                let eps = settings.hit_threshold * rays.pixel_angle() * b;
+                assert!((a - b).abs() <= 20.0 * eps + 1e-4, "pixel {k}: {a} vs {b}");
+            }
+            (false, false) => {}
+            _ => flips += 1,
+        }
+    }
+    assert!(hits > 500, "{hits} hits");
+    assert!(flips <= 64, "{flips} pixels disagree on hit or miss");
+    // The edits' colour shows: the box is not red.
+    let box_pixel = nlst
+        .render
+        .color
+        .iter()
+        .zip(&nlst.render.depth)
+        .filter(|(_, d)| d.is_finite())
+        .any(|(c, _)| c.x < c.y + 0.05);
+    assert!(box_pixel, "no pixel shows the edit's colour");
+}
