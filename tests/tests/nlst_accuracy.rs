@@ -216,6 +216,7 @@ fn no_method_writes_nan_on_any_asset() {
         Method::Nlst(NlstSettings::default()),
         Method::Nlst(NlstSettings::plus()),
         Method::GroundTruth,
+        Method::Volume(sinew_core::trace::volume::VolumeSettings::default()),
     ];
     for path in &files {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();

@@ -14,6 +14,38 @@ pub enum Termination {
     Miss,
     /// The iteration budget ran out before either.
     MaxIterations,
+    /// The curve reached a point where det J_D ≤ 0 (space folds over), so J⁻¹ω does not exist.
+    FoldOver,
+    /// A start point could not be found: Newton inversion of D failed (a ray starting inside
+    /// the hull, or the ground truth's inverse).
+    NewtonFailure,
+}
+
+impl Termination {
+    /// Every reason, in the order statistics list them.
+    pub const ALL: [Termination; 5] = [
+        Termination::Hit,
+        Termination::Miss,
+        Termination::MaxIterations,
+        Termination::FoldOver,
+        Termination::NewtonFailure,
+    ];
+
+    /// Whether the pixel's trace failed (neither hit nor clean miss).
+    pub fn is_failure(self) -> bool {
+        !matches!(self, Termination::Hit | Termination::Miss)
+    }
+
+    /// The colour `--debug-failures` paints a failed pixel: magenta for out of iterations,
+    /// orange for fold-over, cyan for Newton failure.
+    pub fn debug_color(self) -> Option<Vec3> {
+        match self {
+            Termination::Hit | Termination::Miss => None,
+            Termination::MaxIterations => Some(Vec3::new(1.0, 0.0, 1.0)),
+            Termination::FoldOver => Some(Vec3::new(1.0, 0.45, 0.0)),
+            Termination::NewtonFailure => Some(Vec3::new(0.0, 1.0, 1.0)),
+        }
+    }
 }
 
 /// A rendered image with the per-pixel data tests and charts need.
@@ -60,6 +92,10 @@ pub struct RenderStats {
     pub misses: u64,
     /// Pixels whose trace ran out of iterations.
     pub max_iter: u64,
+    /// Pixels whose curve met a fold-over (det J ≤ 0).
+    pub fold_over: u64,
+    /// Pixels whose start point could not be found by Newton inversion.
+    pub newton_failure: u64,
     /// Pixels whose colour or depth is NaN.
     pub nan: u64,
 }
@@ -95,12 +131,23 @@ impl Render {
             hits: count(Termination::Hit),
             misses: count(Termination::Miss),
             max_iter: count(Termination::MaxIterations),
+            fold_over: count(Termination::FoldOver),
+            newton_failure: count(Termination::NewtonFailure),
             nan: self
                 .color
                 .iter()
                 .zip(&self.depth)
                 .filter(|(c, d)| c.is_nan() || d.is_nan())
                 .count() as u64,
+        }
+    }
+
+    /// Paints every failed pixel in its [`Termination::debug_color`].
+    pub fn mark_failures(&mut self) {
+        for (c, t) in self.color.iter_mut().zip(&self.termination) {
+            if let Some(debug) = t.debug_color() {
+                *c = debug;
+            }
         }
     }
 

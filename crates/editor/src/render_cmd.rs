@@ -8,6 +8,7 @@ use sinew_core::hull::HullSettings;
 use sinew_core::scene::{Scene, check_resolution};
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
+use sinew_core::trace::volume::VolumeSettings;
 use sinew_core::validate::FieldPath;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -32,6 +33,8 @@ pub enum MethodName {
     NlstPlus,
     /// The slow reference the others are checked against.
     GroundTruth,
+    /// Volume mode: the shape as a soft density (compressed regions denser), along curved rays.
+    Volume,
 }
 
 /// Arguments of `sinew render`.
@@ -78,6 +81,10 @@ pub struct RenderArgs {
     /// Also write SDF evaluations per pixel as a colour map with a legend (PNG).
     #[arg(long)]
     heatmap: Option<PathBuf>,
+    /// Paint pixels whose trace failed: magenta out of iterations, orange fold-over, cyan
+    /// Newton failure.
+    #[arg(long)]
+    debug_failures: bool,
     /// Also write the start points' linearization error E(p), in 1/100 pixel, as a colour map
     /// with a legend (PNG; curved methods only).
     #[arg(long)]
@@ -117,6 +124,7 @@ impl RenderArgs {
                 resolution: self.mesh_res,
             },
             MethodName::GroundTruth => Method::GroundTruth,
+            MethodName::Volume => Method::Volume(VolumeSettings::default()),
         })
     }
 
@@ -168,6 +176,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     bar.finish_and_clear();
 
+    let mut result = result;
+    if args.debug_failures {
+        result.render.mark_failures();
+    }
     let image = &result.render;
     write_png(&args.out, image.width, image.height, &image.to_srgb8())?;
     if let Some(path) = &args.depth {
@@ -222,7 +234,6 @@ fn stats_json(result: &MethodRender, wall_ms: f64) -> Result<String> {
             result.deformer_evals_total as f64 / (stats.width as f64 * stats.height as f64),
         "hull_triangles": result.triangles,
         "hull_triangles_before_subdivision": result.triangles_before_subdivision,
-        "fold_over": result.fold_over_pixels,
         "inverse_failures": result.inverse_failures,
     });
     if let (Some(map), serde_json::Value::Object(extra)) = (value.as_object_mut(), extra) {

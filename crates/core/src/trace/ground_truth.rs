@@ -382,6 +382,9 @@ pub fn ground_truth_depth(
         Trace {
             termination: if hit.is_some() {
                 Termination::Hit
+            } else if failed > 0 {
+                // A miss after failed inversions cannot be trusted as a miss.
+                Termination::NewtonFailure
             } else {
                 Termination::Miss
             },

@@ -11,6 +11,7 @@ use super::ground_truth::{
 };
 use super::mesh::render_mesh;
 use super::nlst::{CurveMethod, NlstSettings, render_curved};
+use super::volume::{VolumeSettings, render_volume};
 use super::{RenderJob, render};
 use crate::brush::CsgOp;
 use crate::deform::{Deformer, DeformerStack, SharedWeights, StackError};
@@ -43,6 +44,9 @@ pub enum Method {
     /// The slow reference: closed form for a single twist, dense marching with Newton inversion
     /// otherwise.
     GroundTruth,
+    /// Volume mode: the density derived from S, divided by det J, integrated (emission and
+    /// absorption) along the same curved rays.
+    Volume(VolumeSettings),
 }
 
 impl Method {
@@ -56,6 +60,7 @@ impl Method {
             Method::Nlst(s) if s.newton_start && s.drift_correction => "nlst-plus",
             Method::Nlst(_) => "nlst",
             Method::GroundTruth => "ground-truth",
+            Method::Volume(_) => "volume",
         }
     }
 }
@@ -182,6 +187,21 @@ pub fn render_scene(
             out.deformer_evals_total = stats.deformer_evals_total;
             out.fold_over_pixels = u64::from(stats.fold_over_pixels);
             out.start_error = Some(stats.start_error);
+        }
+        Method::Volume(settings) => {
+            let mut hull = build_hull(&program, &curve.hull)?;
+            // The density reaches S = edge/2; the hull must hold all of it.
+            if !settings.fits_hull(&hull) {
+                hull = extract_isosurface(
+                    &program,
+                    curve.hull.resolution,
+                    hull.offset.max(0.5 * settings.edge) * 1.05,
+                )?;
+            }
+            hull.deform(&stack);
+            out.triangles = hull.triangle_count() as u64;
+            out.triangles_before_subdivision = out.triangles;
+            out.render = render_volume(&job, &stack, &hull, &settings, progress);
         }
         Method::Mesh { resolution } => {
             let (render, stats) = render_mesh(&job, &stack, resolution)?;

@@ -8,5 +8,6 @@ pub mod nlst;
 pub mod render;
 pub mod shade;
 pub mod sphere;
+pub mod volume;
 
 pub use render::{RenderJob, render};

@@ -79,11 +79,12 @@ pub struct CurveRay {
 
 /// Derivative of the state along σ at `x`: `(v/|v|, 1/|v|)` with `v = J⁻¹ ω`; `None` on fold-over.
 pub(crate) fn velocity(deform: &dyn Deform, x: Vec3, dir: Vec3) -> Option<(Vec3, f32)> {
-    let j = deform.jacobian(x);
-    inverse_velocity(&j, dir)
+    velocity_det(deform, x, dir).map(|(u, dt, _)| (u, dt))
 }
 
-fn inverse_velocity(j: &Mat3, dir: Vec3) -> Option<(Vec3, f32)> {
+/// [`velocity`] and det J at `x`; `None` where det J ≤ 0 or J⁻¹ω is not finite.
+pub(crate) fn velocity_det(deform: &dyn Deform, x: Vec3, dir: Vec3) -> Option<(Vec3, f32, f32)> {
+    let j: Mat3 = deform.jacobian(x);
     let det = j.determinant();
     if !(det.is_finite() && det > 0.0) {
         return None;
@@ -93,7 +94,7 @@ fn inverse_velocity(j: &Mat3, dir: Vec3) -> Option<(Vec3, f32)> {
     if !(speed.is_finite() && speed > 0.0) {
         return None;
     }
-    Some((v / speed, 1.0 / speed))
+    Some((v / speed, 1.0 / speed, det))
 }
 
 /// Up to `steps` Newton steps `x̂ ← x̂ − J⁻¹ (D(x̂) − target)`; returns the point and the D/J
@@ -119,7 +120,7 @@ pub(crate) fn newton(deform: &dyn Deform, mut x: Vec3, target: Vec3, steps: u32)
 }
 
 fn folded(mut out: NlstResult) -> NlstResult {
-    out.termination = Termination::Miss;
+    out.termination = Termination::FoldOver;
     out.fold_over = true;
     out
 }

@@ -10,6 +10,7 @@
 mod curve;
 mod render;
 
+pub(crate) use curve::velocity_det;
 pub use curve::{CurveField, CurveRay, naive_trace, nlst_trace};
 pub use render::{CurveMethod, NlstStats, render_curved, render_nlst};
 
@@ -67,7 +68,7 @@ pub struct NlstResult {
     pub t: f32,
     /// The undeformed point reached (the hit point for a hit).
     pub x_hat: Vec3,
-    /// Why it stopped. A fold-over also reports [`Termination::Miss`], with `fold_over` set.
+    /// Why it stopped ([`Termination::FoldOver`] with `fold_over` set at a fold-over).
     pub termination: Termination,
     /// Evaluations of S (one per sphere-tracing step).
     pub sdf_evals: u32,

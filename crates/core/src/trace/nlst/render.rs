@@ -135,6 +135,7 @@ pub fn render_curved(
                     edit_gaps(&intervals, e0, e1, &mut gaps);
                 }
                 let mut gap = 0;
+                let mut failure = None;
                 for (k, iv) in intervals.iter().enumerate() {
                     // Gaps before this interval come first along the ray.
                     if let Some(hit) = trace_gaps(
@@ -156,7 +157,10 @@ pub fn render_curved(
                         Some(hit) => hit.undeformed_point(hull),
                         None => match deform.invert(origin, origin) {
                             Ok(inv) => inv.point,
-                            Err(_) => continue,
+                            Err(_) => {
+                                failure.get_or_insert(Termination::NewtonFailure);
+                                continue;
+                            }
                         },
                     };
                     let ray = CurveRay {
@@ -207,6 +211,9 @@ pub fn render_curved(
                         found = Some(r);
                         break;
                     }
+                    if r.termination.is_failure() {
+                        failure.get_or_insert(r.termination);
+                    }
                 }
                 if found.is_none()
                     && let Some(hit) = trace_gaps(
@@ -224,6 +231,12 @@ pub fn render_curved(
                     if hit.termination == Termination::Hit {
                         found = Some(gap_hit(deform, hit, origin, dir));
                     }
+                }
+                if found.is_none()
+                    && let Some(reason) = failure
+                {
+                    // A later interval's clean miss does not hide an earlier failure.
+                    term[i] = reason;
                 }
                 let Some(r) = found else {
                     color[i] = background(&light, dir);
