@@ -69,6 +69,9 @@ pub struct RenderArgs {
     /// Most hull subdivision levels.
     #[arg(long, default_value_t = 4)]
     subdiv_levels: u32,
+    /// Turn off the Newton refinement of the start points of nlst and nlst-plus (on by default).
+    #[arg(long)]
+    no_newton_start: bool,
     /// Runge–Kutta tolerance of `nlst`, as a fraction of the hit distance.
     #[arg(long)]
     rk_tol: Option<f32>,
@@ -101,11 +104,13 @@ impl RenderArgs {
             );
             nlst.rk_tolerance = tol;
         }
-        Ok(match self.method {
+        nlst.newton_start = !self.no_newton_start;
+        let method = match self.method {
             MethodName::Auto if scene.deformers.is_empty() => Method::Undeformed,
             MethodName::Auto | MethodName::Nlst => Method::Nlst(nlst),
             MethodName::NlstPlus => Method::Nlst(NlstSettings {
                 rk_tolerance: nlst.rk_tolerance,
+                newton_start: nlst.newton_start,
                 ..NlstSettings::plus()
             }),
             MethodName::Undeformed => Method::Undeformed,
@@ -125,7 +130,8 @@ impl RenderArgs {
             },
             MethodName::GroundTruth => Method::GroundTruth,
             MethodName::Volume => Method::Volume(VolumeSettings::default()),
-        })
+        };
+        Ok(method)
     }
 
     fn curve_options(&self) -> CurveOptions {
@@ -200,15 +206,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                 method.name()
             )
         })?;
-        // In hundredths of a pixel at each pixel's hull entry distance.
-        let rays = scene.camera.rays(image.width, image.height);
+        // In hundredths of a pixel.
         let centi_px: Vec<u32> = errors
             .iter()
-            .zip(&image.depth)
-            .map(|(e, t)| {
-                let footprint = rays.pixel_angle() * if t.is_finite() { *t } else { 1.0 };
-                (100.0 * e / footprint).round().min(1e6) as u32
-            })
+            .map(|e| (100.0 * e).round().min(1e6) as u32)
             .collect();
         let (w, h, rgb) = heatmap::draw(image.width, image.height, &centi_px);
         write_png(path, w, h, &rgb)?;

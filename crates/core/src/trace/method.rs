@@ -103,7 +103,7 @@ pub struct MethodRender {
     pub fold_over_pixels: u64,
     /// Pixels where the reference could not invert D (ground truth only).
     pub inverse_failures: u64,
-    /// Per pixel linearization error E(p) of the start point (curved methods only).
+    /// Per pixel linearization error E(p) of the start point in pixels (curved methods only).
     pub start_error: Option<Vec<f32>>,
 }
 

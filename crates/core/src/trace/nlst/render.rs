@@ -37,8 +37,8 @@ pub struct NlstStats {
     /// Pixels whose trace stopped at a fold-over (counted as misses).
     pub fold_over_pixels: u32,
     /// Per pixel, the linearization error E(p) = |D(D̃⁻¹(p)) − p| of the first hull entry's start
-    /// point (after Newton refinement when that is on), in scene units; 0 where the ray missed
-    /// the hull.
+    /// point (after Newton refinement when that is on), in pixels (the pixel footprint at the
+    /// hull entry); 0 where the ray missed the hull.
     pub start_error: Vec<f32>,
 }
 
@@ -199,7 +199,9 @@ pub fn render_curved(
                             }
                             _ => start,
                         };
-                        err[i] = (deform.forward(refined) - (origin + dir * iv.start)).length();
+                        let footprint = rays.pixel_angle() * iv.start.max(1e-6);
+                        err[i] = (deform.forward(refined) - (origin + dir * iv.start)).length()
+                            / footprint;
                     }
                     evals[i] += r.sdf_evals;
                     row_deformer += u64::from(r.deformer_evals);
