@@ -1,6 +1,7 @@
 //! The `sinew` command line (and, later, the eframe editor), as a library so end-to-end tests
 //! can drive exactly what the binary runs.
 
+mod eval;
 mod heatmap;
 mod render_cmd;
 
@@ -21,6 +22,9 @@ struct Cli {
 enum Command {
     /// Render a scene (or the embedded default creature) to a PNG.
     Render(render_cmd::RenderArgs),
+    /// Sweep every method over its parameters on the benchmark scenes against the ground truth;
+    /// write tables, charts and image grids.
+    Eval(eval::EvalArgs),
 }
 
 /// Runs the command line `args` (the first item is the program name).
@@ -42,5 +46,6 @@ where
     };
     match cli.command {
         Command::Render(args) => render_cmd::run(&args),
+        Command::Eval(args) => eval::run(&args),
     }
 }

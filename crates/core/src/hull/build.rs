@@ -68,7 +68,23 @@ pub enum HullError {
     /// The field evaluated to NaN, so inside and outside cannot be told apart there.
     #[error("the field is not a number at {0}")]
     NotANumber(Vec3),
+    /// The offset is so large against the cell size that the grid would exceed
+    /// [`MAX_GRID_VERTICES`] vertices.
+    #[error(
+        "an isosurface at offset {offset} with cells of {cell} needs a grid of {cells} cells, more than {MAX_GRID_VERTICES} vertices"
+    )]
+    GridTooLarge {
+        /// The requested offset.
+        offset: f32,
+        /// The cell size.
+        cell: f32,
+        /// Cells per axis the grid would need.
+        cells: UVec3,
+    },
 }
+
+/// Most grid vertices an extraction samples (about 128 MiB of f32 values).
+pub const MAX_GRID_VERTICES: u64 = 1 << 25;
 
 /// Builds the hull of `program`: a closed, outward-wound mesh of {S = δ} that encloses {S ≤ 0}.
 ///
@@ -151,7 +167,16 @@ fn extract_level_set(program: &Program, cell: f32, offset: f32) -> Result<HullMe
     let bounds = program.bounds;
     let padded = bounds.expand(offset.max(0.0) + cell);
     // Cells per axis, rounded up so the grid reaches past the padded bounds on the far side too.
-    let cells = (padded.size() / cell).ceil().as_uvec3().max(UVec3::ONE);
+    let cells_f = (padded.size() / cell).ceil();
+    let vertices = (cells_f + 1.0).as_dvec3();
+    if !cells_f.is_finite() || vertices.x * vertices.y * vertices.z > MAX_GRID_VERTICES as f64 {
+        return Err(HullError::GridTooLarge {
+            offset,
+            cell,
+            cells: cells_f.min(glam::Vec3::splat(u32::MAX as f32)).as_uvec3(),
+        });
+    }
+    let cells = cells_f.as_uvec3().max(UVec3::ONE);
     let mut grid = Grid::sample(program, padded.min, cell, cells + 1);
 
     // f = S − δ, pushed away from zero so no surface vertex lands on a grid vertex (the sign,

@@ -34,7 +34,9 @@ mod tetra;
 #[cfg(test)]
 mod tests;
 
-pub use build::{HullError, HullSettings, MAX_HULL_RESOLUTION, build_hull, extract_isosurface};
+pub use build::{
+    HullError, HullSettings, MAX_GRID_VERTICES, MAX_HULL_RESOLUTION, build_hull, extract_isosurface,
+};
 pub use bvh::{BvhNode, HullBvh};
 pub use ray::{HullHit, HullInterval, intervals_from_hits};
 pub use subdivide::{SubdivisionCriterion, SubdivisionReport, linearization_error, subdivide};

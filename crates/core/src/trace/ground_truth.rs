@@ -40,7 +40,7 @@
 //! forms). Where `D` is not injective, the preimage found is the one continued along the ray from
 //! the start sample.
 
-use super::shade::{ShadeScale, background, shade};
+use super::shade::{ShadeScale, background};
 use crate::bounds::Aabb;
 use crate::camera::CameraRays;
 use crate::deform::{Deform, Twist};
@@ -192,9 +192,7 @@ impl<'a> Context<'a> {
             settings.face_samples,
             margin,
         );
-        let mut light = job.light.clone();
-        light.shadow_hardness = 0.0;
-        light.ambient_occlusion = false;
+        let light = job.light.clone();
         Self {
             job,
             deform,
@@ -237,7 +235,17 @@ impl<'a> Context<'a> {
         let n = deformed_normal(self.deform.jacobian(x_hat), gradient, dir);
         let albedo = e1.distance_color(x_hat).1;
         let p = self.rays.origin() + dir * t;
-        let (c, e) = shade(e1, &self.light, &self.scale, p, n, albedo, dir);
+        let (c, e) = crate::trace::nlst::shade_deformed(
+            e1,
+            self.deform,
+            &self.light,
+            &self.scale,
+            x_hat,
+            p,
+            n,
+            albedo,
+            dir,
+        );
         (c, e + 5)
     }
 }

@@ -10,7 +10,7 @@
 //! field's colour at the barycentric-interpolated undeformed point, no shadows or ambient
 //! occlusion (like the ground truth).
 
-use super::shade::{ShadeScale, background, shade};
+use super::shade::{ShadeScale, background};
 use crate::deform::Deform;
 use crate::hull::{HullBvh, HullError, HullMesh, extract_isosurface};
 use crate::image::{Render, Termination};
@@ -77,9 +77,7 @@ pub fn render_mesh(
     let (w, h) = (job.settings.width, job.settings.height);
     let rays = job.camera.rays(w, h);
     let program = job.program;
-    let mut light = job.light.clone();
-    light.shadow_hardness = 0.0;
-    light.ambient_occlusion = false;
+    let light = job.light.clone();
     let scale = ShadeScale {
         size: if program.bounds.is_finite() {
             program.bounds.size().length()
@@ -116,9 +114,12 @@ pub fn render_mesh(
                         n + normals[tri[k] as usize] * hit.barycentric[k]
                     })
                     .normalize_or(geometric);
-                let albedo = e1.distance_color(hit.undeformed_point(&mesh)).1;
+                let x_hat = hit.undeformed_point(&mesh);
+                let albedo = e1.distance_color(x_hat).1;
                 let p = origin + dir * hit.t;
-                let (col, e) = shade(&mut e1, &light, &scale, p, n, albedo, dir);
+                let (col, e) = crate::trace::nlst::shade_deformed(
+                    &mut e1, deform, &light, &scale, x_hat, p, n, albedo, dir,
+                );
                 color[i] = col;
                 shading[i] = e + 1;
             }

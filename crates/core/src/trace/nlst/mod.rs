@@ -12,6 +12,7 @@ mod render;
 
 pub(crate) use curve::velocity_det;
 pub use curve::{CurveField, CurveRay, naive_trace, nlst_trace};
+pub(crate) use render::shade_deformed;
 pub use render::{CurveMethod, NlstStats, render_curved, render_nlst};
 
 use crate::image::Termination;
@@ -23,8 +24,8 @@ pub struct NlstSettings {
     /// Local error allowed per Runge–Kutta sub-step on x̂, as a fraction of the hit distance
     /// (`limits.hit_per_distance · t`, the pixel footprint times the hit threshold).
     pub rk_tolerance: f32,
-    /// Sphere-tracing steps whose σ-length (undeformed arc length, scene units) is below this take
-    /// one Euler step instead of the Runge–Kutta pair.
+    /// Sphere-tracing steps whose σ-length (undeformed arc length) is below this fraction of the
+    /// scene's bounding diagonal take one Euler step instead of the Runge–Kutta pair.
     pub euler_below: f32,
     /// Most Runge–Kutta sub-steps (accepted or rejected) inside one sphere-tracing step; when they
     /// run out, the rest of the step is taken in one sub-step without error control.
@@ -41,7 +42,7 @@ impl Default for NlstSettings {
     fn default() -> Self {
         Self {
             rk_tolerance: 0.1,
-            euler_below: 1e-2,
+            euler_below: 2e-3,
             max_substeps: 64,
             newton_start: true,
             drift_correction: false,

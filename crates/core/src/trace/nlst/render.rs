@@ -78,6 +78,14 @@ pub fn render_curved(
         ..limits
     };
     let size = program.bounds.size().length();
+    // The Euler threshold is relative to the scene, so the integrator behaves alike at any scale.
+    let method = match method {
+        CurveMethod::Nlst(mut s) => {
+            s.euler_below *= size;
+            CurveMethod::Nlst(s)
+        }
+        other => other,
+    };
     let scale = ShadeScale {
         size,
         lipschitz: program.lipschitz.max(edits.map_or(0.0, |p| p.lipschitz)),
@@ -393,6 +401,35 @@ impl crate::trace::shade::ShadingField for DeformedShadingField<'_, '_, '_> {
         self.last = value;
         value
     }
+}
+
+/// Shades a hit of the field of `base` deformed by `deform` at deformed `p` (undeformed `x_hat`)
+/// with the same lights, soft shadows and occlusion as the curved tracers, so every method that
+/// draws a deformed shape shades it alike (their images are then comparable pixel by pixel).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn shade_deformed(
+    base: &mut crate::eval::Evaluator<'_, 1>,
+    deform: &dyn Deform,
+    light: &crate::scene::Light,
+    scale: &ShadeScale,
+    x_hat: Vec3,
+    p: Vec3,
+    n: Vec3,
+    albedo: Vec3,
+    dir: Vec3,
+) -> (Vec3, u32) {
+    let mut field = CurveField {
+        base,
+        edits: None,
+        edits_lipschitz: 0.0,
+    };
+    let mut shading_field = DeformedShadingField {
+        field: &mut field,
+        deform,
+        guess: x_hat,
+        last: 0.0,
+    };
+    shade(&mut shading_field, light, scale, p, n, albedo, dir)
 }
 
 /// Gradient of the combined field in deformed space by central differences on a tetrahedron,

@@ -1,0 +1,111 @@
+//! Headless device set-up: one adapter, its device and queue.
+
+use std::fmt;
+
+/// What the GPU path can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter matched; the message says what to install.
+    #[error(
+        "no GPU adapter found ({0}): install Mesa's software Vulkan \
+         (`apt-get install mesa-vulkan-drivers libvulkan1`) and set \
+         VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json, WGPU_BACKEND=vulkan"
+    )]
+    NoAdapter(String),
+    /// The adapter refused to create a device.
+    #[error("the GPU adapter refused a device: {0}")]
+    RequestDevice(#[from] wgpu::RequestDeviceError),
+    /// wgpu reported a validation or out-of-memory error.
+    #[error("wgpu error during {what}: {error}")]
+    Wgpu {
+        /// The step that failed.
+        what: &'static str,
+        /// wgpu's description.
+        error: String,
+    },
+    /// Waiting for the GPU or mapping a buffer back failed.
+    #[error("reading GPU results back failed: {0}")]
+    Readback(String),
+    /// The request does not fit the program or the device (stack depth, constant count, size).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// A wgpu device and queue on the adapter the environment asks for.
+///
+/// `WGPU_BACKEND` (e.g. `vulkan`, `gl`) picks the backends and `WGPU_ADAPTER_NAME` the adapter, via
+/// wgpu's own environment helpers. The device gets the adapter's own limits (lavapipe allows 32
+/// storage buffers per stage where wgpu's defaults allow 8).
+pub struct GpuContext {
+    adapter: wgpu::Adapter,
+    /// The device kernels are created on.
+    pub device: wgpu::Device,
+    /// The queue commands are submitted to.
+    pub queue: wgpu::Queue,
+}
+
+impl fmt::Debug for GpuContext {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("GpuContext")
+            .field("adapter", &self.adapter_name())
+            .finish_non_exhaustive()
+    }
+}
+
+impl GpuContext {
+    /// Opens the adapter the environment asks for (blocking).
+    ///
+    /// Fails with [`GpuError::NoAdapter`], whose message says what to install, when there is none.
+    pub fn new() -> Result<Self, GpuError> {
+        pollster::block_on(Self::new_async())
+    }
+
+    /// [`GpuContext::new`] as a future.
+    pub async fn new_async() -> Result<Self, GpuError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = wgpu::util::initialize_adapter_from_env_or_default(&instance, None)
+            .await
+            .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("sinew"),
+                required_features: wgpu::Features::empty(),
+                required_limits: adapter.limits(),
+                ..Default::default()
+            })
+            .await?;
+        Ok(Self {
+            adapter,
+            device,
+            queue,
+        })
+    }
+
+    /// The adapter's name, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
+    pub fn adapter_name(&self) -> String {
+        self.adapter.get_info().name
+    }
+
+    /// The adapter wgpu picked.
+    pub fn adapter(&self) -> &wgpu::Adapter {
+        &self.adapter
+    }
+
+    /// Runs `f` inside a validation error scope and turns a wgpu error into [`GpuError::Wgpu`].
+    pub(crate) fn checked<T>(
+        &self,
+        what: &'static str,
+        f: impl FnOnce() -> T,
+    ) -> Result<T, GpuError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        match pollster::block_on(scope.pop()) {
+            None => Ok(value),
+            Some(error) => Err(GpuError::Wgpu {
+                what,
+                error: error.to_string(),
+            }),
+        }
+    }
+}

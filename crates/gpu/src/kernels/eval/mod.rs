@@ -1,0 +1,271 @@
+//! The interpreter kernel: distance and colour of a [`GpuProgram`] at many points.
+//!
+//! `eval.wgsl` mirrors `sinew_core::eval` op for op, one invocation per point, with fixed-size
+//! private stacks of [`MAX_STACK_DEPTH`](sinew_core::ir::MAX_STACK_DEPTH) entries and a program
+//! counter so that `SkipIfFar` can jump.
+//!
+//! [`Op::Input`](sinew_core::ir::Op::Input) pushes a per-point value from an input buffer
+//! ([`GpuEvaluator::eval_with_input`]); without one it pushes `(+∞, black)`, which is what the CPU
+//! evaluator pushes before `set_input` is called.
+
+#[cfg(test)]
+mod tests;
+
+use crate::context::{GpuContext, GpuError};
+use crate::program::GpuProgram;
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+/// The kernel body, without the generated prelude.
+pub const EVAL_WGSL: &str = include_str!("eval.wgsl");
+
+/// Invocations per workgroup; keep in sync with `@workgroup_size` in `eval.wgsl`.
+const WORKGROUP_SIZE: u32 = 64;
+
+/// The assembled kernel source: the opcode prelude followed by `eval.wgsl`.
+pub fn source() -> String {
+    super::assemble(EVAL_WGSL)
+}
+
+/// Per-dispatch parameters. Keep in sync with `struct EvalParams` in `eval.wgsl` (checked by a
+/// layout test).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct EvalParams {
+    /// Number of points.
+    pub point_count: u32,
+    /// 1 when the input buffer holds the values `Input` pushes, 0 for `(+∞, black)`.
+    pub has_input: u32,
+    /// Padding to 16 bytes.
+    pub pad0: u32,
+    /// Padding to 16 bytes.
+    pub pad1: u32,
+}
+
+/// The compute pipeline of the interpreter; one serves every program.
+#[derive(Debug)]
+pub struct GpuEvaluator<'a> {
+    context: &'a GpuContext,
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl<'a> GpuEvaluator<'a> {
+    /// Builds the kernel on `context`'s device.
+    pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
+        let device = &context.device;
+        let source = source();
+        let (layout, pipeline) = context.checked("building the eval kernel", || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("sinew eval"),
+                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
+            });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("sinew eval"),
+                entries: &[
+                    uniform_entry(0),
+                    storage_entry(1, true),
+                    storage_entry(2, true),
+                    uniform_entry(3),
+                    storage_entry(4, true),
+                    storage_entry(5, true),
+                    storage_entry(6, false),
+                ],
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("sinew eval"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("sinew eval"),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            (layout, pipeline)
+        })?;
+        Ok(Self {
+            context,
+            layout,
+            pipeline,
+        })
+    }
+
+    /// Distance and colour of `program` at each of `points`, with `Input` pushing `(+∞, black)`.
+    pub fn eval(
+        &self,
+        program: &GpuProgram,
+        points: &[Vec3],
+    ) -> Result<Vec<(f32, Vec3)>, GpuError> {
+        self.run(program, points, None)
+    }
+
+    /// Distance and colour of `program` at each of `points`, with `Input` pushing `inputs[i]` at
+    /// point `i` (as `Evaluator::set_input` does on the CPU). `inputs` must be as long as `points`.
+    pub fn eval_with_input(
+        &self,
+        program: &GpuProgram,
+        points: &[Vec3],
+        inputs: &[(f32, Vec3)],
+    ) -> Result<Vec<(f32, Vec3)>, GpuError> {
+        if inputs.len() != points.len() {
+            return Err(GpuError::Invalid(format!(
+                "{} inputs for {} points",
+                inputs.len(),
+                points.len()
+            )));
+        }
+        self.run(program, points, Some(inputs))
+    }
+
+    fn run(
+        &self,
+        program: &GpuProgram,
+        points: &[Vec3],
+        inputs: Option<&[(f32, Vec3)]>,
+    ) -> Result<Vec<(f32, Vec3)>, GpuError> {
+        if points.is_empty() {
+            return Ok(Vec::new());
+        }
+        let context = self.context;
+        let device = &context.device;
+        let limits = device.limits();
+        let groups = (points.len() as u64).div_ceil(WORKGROUP_SIZE as u64);
+        let bytes = points.len() as u64 * 16;
+        if groups > limits.max_compute_workgroups_per_dimension as u64
+            || bytes > limits.max_storage_buffer_binding_size
+        {
+            return Err(GpuError::Invalid(format!(
+                "{} points do not fit one dispatch on this device; split them",
+                points.len()
+            )));
+        }
+        let params = EvalParams {
+            point_count: points.len() as u32,
+            has_input: inputs.is_some() as u32,
+            pad0: 0,
+            pad1: 0,
+        };
+        let point_data: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+        let input_data: Vec<[f32; 4]> = match inputs {
+            Some(inputs) => inputs.iter().map(|(d, c)| [*d, c.x, c.y, c.z]).collect(),
+            // Never read; a binding may not be empty.
+            None => vec![[0.0; 4]],
+        };
+
+        let readback = context.checked("running the eval kernel", || {
+            let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sinew eval params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let point_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sinew eval points"),
+                contents: bytemuck::cast_slice(&point_data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            let input_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sinew eval inputs"),
+                contents: bytemuck::cast_slice(&input_data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            let result_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sinew eval results"),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let readback = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sinew eval readback"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sinew eval"),
+                layout: &self.layout,
+                entries: &[
+                    entry(0, &program.header),
+                    entry(1, &program.instr_buffer),
+                    entry(2, &program.const_buffer),
+                    entry(3, &params_buffer),
+                    entry(4, &point_buffer),
+                    entry(5, &input_buffer),
+                    entry(6, &result_buffer),
+                ],
+            });
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("sinew eval"),
+            });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sinew eval"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(groups as u32, 1, 1);
+            }
+            encoder.copy_buffer_to_buffer(&result_buffer, 0, &readback, 0, bytes);
+            context.queue.submit([encoder.finish()]);
+            readback
+        })?;
+
+        let (sender, receiver) = std::sync::mpsc::channel();
+        readback.map_async(wgpu::MapMode::Read, .., move |result| {
+            let _ = sender.send(result);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        receiver
+            .recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let view = readback
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let values: &[[f32; 4]] = bytemuck::cast_slice(&view);
+        Ok(values
+            .iter()
+            .map(|v| (v[0], Vec3::new(v[1], v[2], v[3])))
+            .collect())
+    }
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}

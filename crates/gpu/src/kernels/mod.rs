@@ -1,0 +1,42 @@
+//! WGSL kernels, one folder each, and the prelude they share.
+//!
+//! Every kernel source is assembled as [`prelude`] followed by the kernel's own `.wgsl` file. The
+//! prelude is generated from [`Op::ALL`] and [`MAX_STACK_DEPTH`], so the WGSL never restates the
+//! opcode table.
+
+pub mod eval;
+
+use sinew_core::ir::{MAX_STACK_DEPTH, Op};
+use std::fmt::Write as _;
+
+/// The WGSL constants every interpreting kernel starts with: `const OP_<NAME>: u32 = <n>u;` for
+/// each entry of [`Op::ALL`], and `const MAX_STACK: u32` = [`MAX_STACK_DEPTH`].
+pub fn prelude() -> String {
+    let mut out = String::from("// Generated from sinew_core::ir::Op::ALL; do not edit.\n");
+    for (name, op) in Op::ALL {
+        let _ = writeln!(out, "const OP_{name}: u32 = {}u;", op as u32);
+    }
+    let _ = writeln!(out, "const MAX_STACK: u32 = {MAX_STACK_DEPTH}u;");
+    out
+}
+
+/// A kernel's full source: the [`prelude`], then `body`.
+pub fn assemble(body: &str) -> String {
+    let mut out = prelude();
+    out.push('\n');
+    out.push_str(body);
+    out
+}
+
+/// Parses and validates WGSL with naga, as wgpu will when it builds the module; the error text
+/// names the line.
+pub fn validate_wgsl(source: &str) -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(source))?;
+    Ok(module)
+}
