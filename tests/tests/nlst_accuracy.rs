@@ -8,13 +8,10 @@
 //! default of 0.5 that bias alone would exceed 0.1 % of the bar's diagonal. The ground truth
 //! bisects to 1e-6 of the scene size, so its own error is far below the bar.
 
-use glam::Vec3;
-use sinew_core::deform::{GridWeights, SharedWeights};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
 use std::path::Path;
-use std::sync::Arc;
 
 const SIZE: u32 = 128;
 
@@ -30,39 +27,12 @@ fn load(name: &str) -> Scene {
     scene
 }
 
-/// Skinning weights for the arm: the elbow joint's weight rises smoothly from 0 to 1 across the
-/// elbow (x from 0.6 to 1.6); derived data, as the scene file holds none.
-fn arm_weights() -> Vec<SharedWeights> {
-    let grid = GridWeights::from_fn(
-        Vec3::new(-0.6, -0.6, -0.6),
-        Vec3::new(3.2, 0.6, 0.6),
-        [39, 13, 13],
-        2,
-        |p, w| {
-            let s = ((p.x - 0.6) / 1.0).clamp(0.0, 1.0);
-            let elbow = s * s * (3.0 - 2.0 * s);
-            w[0] = 1.0 - elbow;
-            w[1] = elbow;
-        },
-    )
-    .unwrap();
-    vec![Arc::new(grid)]
-}
-
-fn weights_for(name: &str) -> Vec<SharedWeights> {
-    if name == "arm-skin" {
-        arm_weights()
-    } else {
-        Vec::new()
-    }
-}
-
 fn run(scene: &Scene, name: &str, method: Method) -> MethodRender {
     render_scene(
         scene,
         method,
         &CurveOptions::default(),
-        &weights_for(name),
+        &sinew_editor::weights_for(name),
         &|_| {},
     )
     .unwrap_or_else(|e| panic!("{name} with {}: {e}", method.name()))

@@ -10,6 +10,8 @@ mod charts;
 mod grids;
 mod sweep;
 
+pub use sweep::weights_for;
+
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;

@@ -158,8 +158,8 @@ pub fn variants(quick: bool) -> Vec<Variant> {
 }
 
 /// Skinning weights for the arm: the elbow joint's weight rises smoothly from 0 to 1 across the
-/// elbow (x from 0.6 to 1.6); derived data, as the scene file holds none. The same field as
-/// `tests/tests/nlst_accuracy.rs` uses.
+/// elbow (x from 0.6 to 1.6); derived data, as the scene file holds none (the rigging issue
+/// computes bounded biharmonic weights). The accuracy tests use it too, through [`weights_for`].
 fn arm_weights() -> Vec<SharedWeights> {
     let grid = GridWeights::from_fn(
         Vec3::new(-0.6, -0.6, -0.6),
