@@ -338,9 +338,9 @@ fn scale_1() {
 fn tiny_scale() {
     let r = case("tiny-scale");
     assert_scale_invariant("tiny-scale", &r);
-    // nlst disagrees with the ground truth on 1.6 % here against 0.3 % at scale 1 (reported as
-    // a scale dependence in docs/stability.md), so the bar is looser than at the other scales.
-    assert_nlst_matches_truth("tiny-scale", &r, 0.03);
+    // Since nlst's Euler threshold became relative to the scene size, tiny scale is held to the
+    // same bar as the other scales (it was 1.6 % off before; now 0.4 %).
+    assert_nlst_matches_truth("tiny-scale", &r, 0.01);
 }
 
 #[test]
