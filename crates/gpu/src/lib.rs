@@ -24,5 +24,6 @@ pub mod kernels;
 mod program;
 
 pub use context::{GpuContext, GpuError};
+pub use kernels::deform::{DeformKind, GpuDeformStack, GpuDeformer};
 pub use kernels::eval::GpuEvaluator;
 pub use program::{GpuInstr, GpuProgram, ProgramHeader};

@@ -12,6 +12,30 @@ use glam::Vec3;
 pub trait ShadingField {
     /// A value whose magnitude divided by [`ShadeScale::lipschitz`] is a safe distance at `p`.
     fn distance(&mut self, p: Vec3) -> f32;
+
+    /// Safe distances along the shadow ray from `p` towards `to_light`: calls `visit(t, d)` at
+    /// successive distances t with the safe distance d there, and advances by what `visit`
+    /// returns until it returns `None`. The default marches the straight ray with
+    /// [`ShadingField::distance`]; a deformed field may follow the ray's curved image instead.
+    fn march_shadow(
+        &mut self,
+        scale: &ShadeScale,
+        p: Vec3,
+        to_light: Vec3,
+        t_start: f32,
+        visit: &mut dyn FnMut(f32, f32) -> Option<f32>,
+    ) -> u32 {
+        let mut t = t_start;
+        let mut evals = 0;
+        loop {
+            let d = self.distance(p + to_light * t) / scale.lipschitz;
+            evals += 1;
+            match visit(t, d) {
+                Some(step) => t += step,
+                None => return evals,
+            }
+        }
+    }
 }
 
 impl ShadingField for Evaluator<'_, 1> {
@@ -91,21 +115,14 @@ fn soft_shadow(
     to_light: Vec3,
 ) -> (f32, u32) {
     let mut res: f32 = 1.0;
-    let mut t = 1e-3 * scale.size;
     let t_max = 2.0 * scale.size;
-    let mut evals = 0;
-    for _ in 0..96 {
-        let d = eval.distance(p + to_light * t) / scale.lipschitz;
-        evals += 1;
+    let mut steps = 0;
+    let evals = eval.march_shadow(scale, p, to_light, 1e-3 * scale.size, &mut |t, d| {
+        steps += 1;
         res = res.min(hardness * d / t);
-        if res < 1e-3 {
-            break;
-        }
-        t += d.clamp(2e-3 * scale.size, 0.04 * scale.size);
-        if t > t_max {
-            break;
-        }
-    }
+        let next = t + d.clamp(2e-3 * scale.size, 0.04 * scale.size);
+        (res >= 1e-3 && next <= t_max && steps < 96).then_some(next - t)
+    });
     let r = res.clamp(0.0, 1.0);
     (r * r * (3.0 - 2.0 * r), evals)
 }

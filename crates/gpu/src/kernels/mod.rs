@@ -4,6 +4,7 @@
 //! prelude is generated from [`Op::ALL`] and [`MAX_STACK_DEPTH`], so the WGSL never restates the
 //! opcode table.
 
+pub mod deform;
 pub mod eval;
 
 use sinew_core::ir::{MAX_STACK_DEPTH, Op};

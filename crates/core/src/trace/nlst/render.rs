@@ -1,6 +1,6 @@
 //! The parallel image loop of the curved-ray tracers: hull intervals, tracing, shading.
 
-use super::curve::{CurveField, CurveRay, newton};
+use super::curve::{CurveField, CurveRay, newton, velocity};
 use super::{NlstResult, NlstSettings, naive_trace, nlst_trace};
 use crate::deform::Deform;
 use crate::hull::{HullBvh, HullError, HullMesh, HullSettings, build_hull};
@@ -270,7 +270,8 @@ pub fn render_curved(
                     field: &mut field,
                     deform,
                     guess: r.x_hat,
-                    last: 0.0,
+                    last: f32::MAX,
+                    hull: Some((hull, &bvh)),
                 };
                 let (c, se) = shade(&mut shading_field, &light, &scale, p, n, albedo, dir);
                 color[i] = c;
@@ -287,6 +288,17 @@ pub fn render_curved(
         start_error,
     };
     (out, stats)
+}
+
+/// The largest singular value of `m`, by power iteration on mᵀm (eight steps: shading needs a
+/// few digits, and the identity gives exactly 1).
+fn spectral_norm(m: glam::Mat3) -> f32 {
+    let mtm = m.transpose() * m;
+    let mut v = Vec3::ONE.normalize();
+    for _ in 0..8 {
+        v = (mtm * v).normalize_or(Vec3::X);
+    }
+    (m * v).length()
 }
 
 /// The value standing for "no deformed shape here" in the edits' input.
@@ -363,33 +375,33 @@ fn gap_hit(
 
 /// The deformed field as shading samples it: at a deformed point p, x̂ = D⁻¹(p) by Newton
 /// continued from the previous sample (shadow and occlusion samples move a little at a time),
-/// and the value `S(x̂) / ‖J⁻¹‖_F`, a local bound on the deformed-space distance (moving δ in
+/// and the value `S(x̂) / ‖J⁻¹‖₂` (the largest singular value), a local bound on the deformed-space distance (moving δ in
 /// deformed space moves x̂ by at most ‖J⁻¹‖·δ), joined with the edits when there are any.
-/// Where Newton fails the last good value is kept. Shadows and occlusion are approximations
+/// Where Newton fails the last good value is kept (none yet: unoccluded). Shadows and occlusion are approximations
 /// in any renderer; this one errs towards lighter shadows where the local bound is loose.
 struct DeformedShadingField<'f, 'a, 'p> {
     field: &'f mut CurveField<'a, 'p>,
     deform: &'f dyn Deform,
     guess: Vec3,
     last: f32,
+    /// The deformed hull and its BVH: shadow rays are followed only inside it, where the shape is.
+    hull: Option<(&'f HullMesh, &'f HullBvh)>,
 }
 
 impl crate::trace::shade::ShadingField for DeformedShadingField<'_, '_, '_> {
     fn distance(&mut self, p: Vec3) -> f32 {
-        let (x, _) = newton(self.deform, self.guess, p, 4);
-        let e = self.deform.eval(x);
-        if (e.position - p).length() > 1e-3 * (1.0 + p.length()) || e.is_fold_over() {
+        let tolerance = 1e-3 * (1.0 + p.length());
+        // Newton from the previous sample, else from p itself (as the ground truth does).
+        let solve = |guess: Vec3| {
+            let (x, _) = newton(self.deform, guess, p, 6);
+            let e = self.deform.eval(x);
+            ((e.position - p).length() <= tolerance && !e.is_fold_over()).then_some((x, e))
+        };
+        let Some((x, e)) = solve(self.guess).or_else(|| solve(p)) else {
             return self.last;
-        }
+        };
         self.guess = x;
-        let stretch = e
-            .jacobian
-            .inverse()
-            .to_cols_array()
-            .iter()
-            .map(|v| v * v)
-            .sum::<f32>()
-            .sqrt();
+        let stretch = spectral_norm(e.jacobian.inverse());
         let s = self.field.base.distance(x) / stretch.max(1e-6);
         let value = match self.field.edits.as_deref_mut() {
             None => s,
@@ -400,6 +412,71 @@ impl crate::trace::shade::ShadingField for DeformedShadingField<'_, '_, '_> {
         };
         self.last = value;
         value
+    }
+
+    /// Follows the shadow ray's curved image through undeformed space inside each interval of the
+    /// deformed hull, as the primary rays do, starting at the interval's interpolated undeformed
+    /// entry point (or at x̂ of the ray's start by a short Newton hop when it starts inside), so no
+    /// global inverse of D is needed and empty space outside the hull — where a skin's blend of
+    /// transforms can fold over and show ghosts — is skipped. The undeformed safe distance S/L
+    /// converts to deformed length by dt/dσ = 1/|v|. With edits, or without a hull, it marches
+    /// the straight ray through Newton inverses instead.
+    fn march_shadow(
+        &mut self,
+        scale: &ShadeScale,
+        p: Vec3,
+        to_light: Vec3,
+        t_start: f32,
+        visit: &mut dyn FnMut(f32, f32) -> Option<f32>,
+    ) -> u32 {
+        let Some((hull, bvh)) = self.hull.filter(|_| self.field.edits.is_none()) else {
+            let mut t = t_start;
+            let mut evals = 0;
+            loop {
+                let d = crate::trace::shade::ShadingField::distance(self, p + to_light * t)
+                    / scale.lipschitz;
+                evals += 1;
+                match visit(t, d) {
+                    Some(step) => t += step,
+                    None => return evals,
+                }
+            }
+        };
+        let origin = p + to_light * t_start;
+        let (mut hits, mut intervals) = (Vec::new(), Vec::new());
+        bvh.intervals(
+            origin,
+            to_light,
+            4.0 * scale.size,
+            &mut hits,
+            &mut intervals,
+        );
+        let mut evals = 0;
+        for iv in &intervals {
+            let mut x = match iv.entry {
+                Some(hit) => hit.undeformed_point(hull),
+                None => newton(self.deform, self.guess, origin + to_light * iv.start, 6).0,
+            };
+            let mut t = iv.start;
+            while t < iv.end {
+                let Some((u, dt)) = velocity(self.deform, x, to_light) else {
+                    return evals;
+                };
+                let d_hat = self.field.base.distance(x) / scale.lipschitz;
+                evals += 1;
+                let Some(step) = visit(t + t_start, d_hat * dt) else {
+                    return evals;
+                };
+                // Advance the deformed distance `step`: σ = step / (dt/dσ), by the midpoint rule.
+                let sigma = step / dt;
+                let Some((um, dtm)) = velocity(self.deform, x + u * (0.5 * sigma), to_light) else {
+                    return evals;
+                };
+                x += um * sigma;
+                t += dtm * sigma;
+            }
+        }
+        evals
     }
 }
 
@@ -427,7 +504,8 @@ pub(crate) fn shade_deformed(
         field: &mut field,
         deform,
         guess: x_hat,
-        last: 0.0,
+        last: f32::MAX,
+        hull: None,
     };
     shade(&mut shading_field, light, scale, p, n, albedo, dir)
 }

@@ -1,0 +1,520 @@
+//! The deformer stack kernel: position and chain-rule Jacobian of a list of
+//! [`Deformer`]s at many points, matched to `sinew_core::deform::DeformerStack::eval`.
+//!
+//! A stack is uploaded as plain data ([`GpuDeformStack`]): one [`GpuLayer`] header per deformer
+//! (a [`DeformKind`] tag and an offset) and one `f32` parameter buffer. Everything the CPU code
+//! derives from the authored numbers before it touches a point (unit axes, the bend frame, the
+//! Kelvinlet falloff radii and weights, β, the normalisation and gain, the FFD box size) is
+//! computed here, on the CPU, with the same f32 operations as `sinew_core`, so both sides start
+//! from the same numbers. `deform.wgsl` then mirrors each kind's `Deform::eval` operation for
+//! operation, and composes the layers in order (`deformers[0]` first).
+//!
+//! Skins are not supported yet: their weight grid (`GridWeights`) keeps its node values private,
+//! so there is nothing to upload. [`GpuDeformStack::new`] refuses a list holding one.
+
+#[cfg(test)]
+mod tests;
+
+use crate::context::{GpuContext, GpuError};
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat3, Vec3};
+use sinew_core::deform::{Bend, Deformer};
+use sinew_core::deform::{
+    DeformerStack, Falloff, Ffd, Kelvinlet, KelvinletBrush, Normalization, Twist,
+};
+use std::fmt::Write as _;
+use wgpu::util::DeviceExt;
+
+/// The kernel body, without the generated prelude.
+pub const DEFORM_WGSL: &str = include_str!("deform.wgsl");
+
+/// Invocations per workgroup; keep in sync with `@workgroup_size` in `deform.wgsl`.
+const WORKGROUP_SIZE: u32 = 64;
+
+/// `vec4`s written per point: the position, then the Jacobian's three columns.
+const RESULT_VEC4S: u64 = 4;
+
+/// What one layer of a [`GpuDeformStack`] computes. The WGSL `DEFORM_<NAME>` constants are
+/// generated from [`DeformKind::ALL`] ([`prelude`]), so this is the only table of tags.
+///
+/// Kelvinlets get one tag per brush; their falloff is data (radii and weights).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DeformKind {
+    /// Barr's twist ([`Twist`]).
+    Twist = 0,
+    /// Barr's bend ([`Bend`]).
+    Bend = 1,
+    /// Kelvinlet grab brush.
+    KelvinletGrab = 2,
+    /// Kelvinlet twist brush (its closed-form time-one flow).
+    KelvinletTwist = 3,
+    /// Kelvinlet scale brush.
+    KelvinletScale = 4,
+    /// Kelvinlet pinch brush.
+    KelvinletPinch = 5,
+    /// Cubic free-form deformation ([`Ffd`]), Bernstein or clamped B-spline per axis.
+    Ffd = 6,
+}
+
+impl DeformKind {
+    /// Every kind with its WGSL name (`DEFORM_<NAME>`).
+    pub const ALL: [(&'static str, DeformKind); 7] = [
+        ("TWIST", DeformKind::Twist),
+        ("BEND", DeformKind::Bend),
+        ("KELVINLET_GRAB", DeformKind::KelvinletGrab),
+        ("KELVINLET_TWIST", DeformKind::KelvinletTwist),
+        ("KELVINLET_SCALE", DeformKind::KelvinletScale),
+        ("KELVINLET_PINCH", DeformKind::KelvinletPinch),
+        ("FFD", DeformKind::Ffd),
+    ];
+
+    /// The kind a deformer is uploaded as, or `None` for kinds the GPU does not evaluate yet
+    /// (skins).
+    pub fn of(deformer: &Deformer) -> Option<Self> {
+        Some(match deformer {
+            Deformer::Twist(_) => Self::Twist,
+            Deformer::Bend(_) => Self::Bend,
+            Deformer::Kelvinlet(k) => match k.brush {
+                KelvinletBrush::Grab { .. } => Self::KelvinletGrab,
+                KelvinletBrush::Twist { .. } => Self::KelvinletTwist,
+                KelvinletBrush::Scale { .. } => Self::KelvinletScale,
+                KelvinletBrush::Pinch { .. } => Self::KelvinletPinch,
+            },
+            Deformer::Ffd(_) => Self::Ffd,
+            Deformer::Skin(_) => return None,
+        })
+    }
+}
+
+/// The WGSL constants the deform kernel starts with: `const DEFORM_<NAME>: u32 = <n>u;` for each
+/// entry of [`DeformKind::ALL`].
+pub fn prelude() -> String {
+    let mut out = String::from("// Generated from DeformKind::ALL; do not edit.\n");
+    for (name, kind) in DeformKind::ALL {
+        let _ = writeln!(out, "const DEFORM_{name}: u32 = {}u;", kind as u32);
+    }
+    out
+}
+
+/// The assembled kernel source: the kind prelude followed by `deform.wgsl`.
+pub fn source() -> String {
+    let mut out = prelude();
+    out.push('\n');
+    out.push_str(DEFORM_WGSL);
+    out
+}
+
+/// One layer's header. Keep in sync with `struct Layer` in `deform.wgsl` (checked by a layout
+/// test).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct GpuLayer {
+    /// The kind tag, `DeformKind as u32` (the WGSL `DEFORM_*` constants).
+    pub kind: u32,
+    /// Index of the layer's first parameter in the parameter buffer.
+    pub offset: u32,
+}
+
+/// Per-dispatch parameters. Keep in sync with `struct DeformParams` in `deform.wgsl` (checked by
+/// a layout test).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct DeformParams {
+    /// Number of points.
+    pub point_count: u32,
+    /// Number of layers.
+    pub layer_count: u32,
+    /// Padding to 16 bytes.
+    pub pad0: u32,
+    /// Padding to 16 bytes.
+    pub pad1: u32,
+}
+
+/// A deformer list flattened to headers and parameters, before upload.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DeformEncoding {
+    /// One header per deformer, in list order.
+    pub layers: Vec<GpuLayer>,
+    /// The parameters every header points into (integers stored as their bits).
+    pub data: Vec<f32>,
+}
+
+fn push_vec(data: &mut Vec<f32>, v: Vec3) {
+    data.extend_from_slice(&v.to_array());
+}
+
+fn push_u32(data: &mut Vec<f32>, n: u32) {
+    data.push(f32::from_bits(n));
+}
+
+/// Twist: origin, unit axis, rate.
+fn encode_twist(d: &Twist, data: &mut Vec<f32>) {
+    push_vec(data, d.origin);
+    push_vec(data, d.axis.normalize());
+    data.push(d.rate);
+}
+
+/// Bend: origin, frame columns (as `Bend::frame`), rate, range.
+fn encode_bend(d: &Bend, data: &mut Vec<f32>) {
+    let y = d.axis.normalize();
+    let z = (d.towards - y * d.towards.dot(y)).normalize();
+    push_vec(data, d.origin);
+    push_vec(data, y.cross(z));
+    push_vec(data, y);
+    push_vec(data, z);
+    data.extend_from_slice(&[d.rate, d.range[0], d.range[1]]);
+}
+
+/// The falloff radii, weights and count, as `Kelvinlet::scales`.
+fn kelvinlet_scales(d: &Kelvinlet) -> ([f32; 3], [f32; 3], usize) {
+    let e1 = d.radius;
+    match d.falloff {
+        Falloff::Single => ([e1, 0.0, 0.0], [1.0, 0.0, 0.0], 1),
+        Falloff::BiScale { outer_radius } => ([e1, outer_radius, 0.0], [1.0, -1.0, 0.0], 2),
+        Falloff::TriScale {
+            middle_radius: e2,
+            outer_radius: e3,
+        } => {
+            let (s1, s2, s3) = (e1 * e1, e2 * e2, e3 * e3);
+            (
+                [e1, e2, e3],
+                [1.0, -(s3 - s1) / (s3 - s2), (s2 - s1) / (s3 - s2)],
+                3,
+            )
+        }
+    }
+}
+
+/// Kelvinlet: centre, scale count, radii, weights, β, 1 / normalisation, then the amount times the
+/// gain (see `deform.wgsl`). The constants follow `Kelvinlet::{beta, profile, gain}`.
+fn encode_kelvinlet(d: &Kelvinlet, data: &mut Vec<f32>) {
+    let (radius, weight, count) = kelvinlet_scales(d);
+    let sum =
+        |f: &dyn Fn(f32) -> f32| -> f32 { (0..count).map(|i| weight[i] * f(radius[i])).sum() };
+    let beta = 0.25 / (1.0 - d.poisson_ratio);
+    let twist = sum(&|e| 2.5 / (e * e * e));
+    let norm = match d.brush {
+        KelvinletBrush::Grab { .. } => sum(&|e| (1.5 - beta) / e),
+        KelvinletBrush::Twist { .. } | KelvinletBrush::Scale { .. } => twist,
+        KelvinletBrush::Pinch { .. } => sum(&|e| (2.0 * beta - 2.5) / (e * e * e)),
+    };
+    let gain = if d.normalization == Normalization::Centre {
+        1.0
+    } else {
+        let a = 1.0 / (4.0 * std::f32::consts::PI * d.shear_modulus);
+        match d.brush {
+            KelvinletBrush::Grab { .. } => a * sum(&|e| (1.5 - beta) / e),
+            KelvinletBrush::Twist { .. } => -a * twist,
+            KelvinletBrush::Scale { .. } => a * (2.0 * beta - 1.0) * twist,
+            KelvinletBrush::Pinch { .. } => a * sum(&|e| (2.0 * beta - 2.5) / (e * e * e)),
+        }
+    };
+    push_vec(data, d.centre);
+    push_u32(data, count as u32);
+    data.extend_from_slice(&radius);
+    data.extend_from_slice(&weight);
+    data.extend_from_slice(&[beta, 1.0 / norm]);
+    match d.brush {
+        KelvinletBrush::Grab { displacement } => push_vec(data, displacement * gain),
+        KelvinletBrush::Twist { rotation } => {
+            let omega = rotation * gain;
+            let angle = omega.length();
+            data.push(angle);
+            push_vec(
+                data,
+                if angle == 0.0 {
+                    Vec3::ZERO
+                } else {
+                    omega / angle
+                },
+            );
+        }
+        KelvinletBrush::Scale { rate } => data.push(rate * gain),
+        KelvinletBrush::Pinch { matrix } => {
+            data.extend_from_slice(&(matrix * gain).to_cols_array());
+        }
+    }
+}
+
+/// FFD: min, size, resolution, offsets (x fastest, then y, then z).
+fn encode_ffd(d: &Ffd, data: &mut Vec<f32>) {
+    push_vec(data, d.min);
+    push_vec(data, d.max - d.min);
+    for n in d.resolution {
+        push_u32(data, n);
+    }
+    for &offset in &d.offsets {
+        push_vec(data, offset);
+    }
+}
+
+impl DeformEncoding {
+    /// Validates `deformers` as [`DeformerStack::new`] does and flattens them.
+    ///
+    /// Fails on an invalid deformer (the message names `deformers[i].field`) and on a skin, which
+    /// the GPU does not evaluate yet.
+    pub fn new(deformers: &[Deformer]) -> Result<Self, GpuError> {
+        if let Some(index) = deformers
+            .iter()
+            .position(|d| matches!(d, Deformer::Skin(_)))
+        {
+            return Err(GpuError::Invalid(format!(
+                "deformers[{index}] is a skin: the GPU deformer kernel does not evaluate skins yet"
+            )));
+        }
+        DeformerStack::new(deformers, &[]).map_err(|e| GpuError::Invalid(e.to_string()))?;
+        let mut encoding = Self::default();
+        for deformer in deformers {
+            let Some(kind) = DeformKind::of(deformer) else {
+                unreachable!("skins were refused above");
+            };
+            let offset = u32::try_from(encoding.data.len())
+                .map_err(|_| GpuError::Invalid("too many deformer parameters".into()))?;
+            encoding.layers.push(GpuLayer {
+                kind: kind as u32,
+                offset,
+            });
+            let data = &mut encoding.data;
+            match deformer {
+                Deformer::Twist(d) => encode_twist(d, data),
+                Deformer::Bend(d) => encode_bend(d, data),
+                Deformer::Kelvinlet(d) => encode_kelvinlet(d, data),
+                Deformer::Ffd(d) => encode_ffd(d, data),
+                Deformer::Skin(_) => unreachable!("skins were refused above"),
+            }
+        }
+        Ok(encoding)
+    }
+}
+
+/// A deformer list's headers and parameters in GPU buffers.
+#[derive(Debug)]
+pub struct GpuDeformStack {
+    layer_count: usize,
+    pub(crate) layer_buffer: wgpu::Buffer,
+    pub(crate) data_buffer: wgpu::Buffer,
+}
+
+impl GpuDeformStack {
+    /// Validates and uploads `deformers` (see [`DeformEncoding::new`]); `deformers[0]` acts first.
+    pub fn new(context: &GpuContext, deformers: &[Deformer]) -> Result<Self, GpuError> {
+        let DeformEncoding {
+            mut layers,
+            mut data,
+        } = DeformEncoding::new(deformers)?;
+        let layer_count = layers.len();
+        // Bindings may not be empty: pad with one unused element.
+        if layers.is_empty() {
+            layers.push(GpuLayer::zeroed());
+        }
+        if data.is_empty() {
+            data.push(0.0);
+        }
+        let device = &context.device;
+        let (layer_buffer, data_buffer) = context.checked("uploading a deformer stack", || {
+            let layer_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sinew deform layers"),
+                contents: bytemuck::cast_slice(&layers),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            let data_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sinew deform parameters"),
+                contents: bytemuck::cast_slice(&data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            (layer_buffer, data_buffer)
+        })?;
+        Ok(Self {
+            layer_count,
+            layer_buffer,
+            data_buffer,
+        })
+    }
+
+    /// Number of deformers in the stack.
+    pub fn len(&self) -> usize {
+        self.layer_count
+    }
+
+    /// Whether the stack holds no deformer (and so is the identity).
+    pub fn is_empty(&self) -> bool {
+        self.layer_count == 0
+    }
+}
+
+/// The compute pipeline of the deformer stack kernel; one serves every stack.
+#[derive(Debug)]
+pub struct GpuDeformer<'a> {
+    context: &'a GpuContext,
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::ComputePipeline,
+}
+
+fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+impl<'a> GpuDeformer<'a> {
+    /// Builds the kernel on `context`'s device.
+    pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
+        let device = &context.device;
+        let source = source();
+        let read = wgpu::BufferBindingType::Storage { read_only: true };
+        let (layout, pipeline) = context.checked("building the deform kernel", || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("sinew deform"),
+                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
+            });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("sinew deform"),
+                entries: &[
+                    layout_entry(0, wgpu::BufferBindingType::Uniform),
+                    layout_entry(1, read),
+                    layout_entry(2, read),
+                    layout_entry(3, read),
+                    layout_entry(4, wgpu::BufferBindingType::Storage { read_only: false }),
+                ],
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("sinew deform"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("sinew deform"),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            (layout, pipeline)
+        })?;
+        Ok(Self {
+            context,
+            layout,
+            pipeline,
+        })
+    }
+
+    /// The deformed position `D(x̂)` and the stack's Jacobian `∂x/∂x̂` at each of `points`, as
+    /// `DeformerStack::eval` computes them on the CPU.
+    pub fn eval(
+        &self,
+        stack: &GpuDeformStack,
+        points: &[Vec3],
+    ) -> Result<Vec<(Vec3, Mat3)>, GpuError> {
+        if points.is_empty() {
+            return Ok(Vec::new());
+        }
+        let context = self.context;
+        let device = &context.device;
+        let limits = device.limits();
+        let groups = (points.len() as u64).div_ceil(WORKGROUP_SIZE as u64);
+        let bytes = points.len() as u64 * 16 * RESULT_VEC4S;
+        if groups > limits.max_compute_workgroups_per_dimension as u64
+            || bytes > limits.max_storage_buffer_binding_size
+        {
+            return Err(GpuError::Invalid(format!(
+                "{} points do not fit one dispatch on this device; split them",
+                points.len()
+            )));
+        }
+        let params = DeformParams {
+            point_count: points.len() as u32,
+            layer_count: stack.layer_count as u32,
+            pad0: 0,
+            pad1: 0,
+        };
+        let point_data: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+
+        let readback = context.checked("running the deform kernel", || {
+            let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sinew deform params"),
+                contents: bytemuck::bytes_of(&params),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let point_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sinew deform points"),
+                contents: bytemuck::cast_slice(&point_data),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            let result_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sinew deform results"),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let readback = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sinew deform readback"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sinew deform"),
+                layout: &self.layout,
+                entries: &[
+                    entry(0, &params_buffer),
+                    entry(1, &stack.layer_buffer),
+                    entry(2, &stack.data_buffer),
+                    entry(3, &point_buffer),
+                    entry(4, &result_buffer),
+                ],
+            });
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("sinew deform"),
+            });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sinew deform"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(groups as u32, 1, 1);
+            }
+            encoder.copy_buffer_to_buffer(&result_buffer, 0, &readback, 0, bytes);
+            context.queue.submit([encoder.finish()]);
+            readback
+        })?;
+
+        let (sender, receiver) = std::sync::mpsc::channel();
+        readback.map_async(wgpu::MapMode::Read, .., move |result| {
+            let _ = sender.send(result);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        receiver
+            .recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let view = readback
+            .get_mapped_range(..)
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let values: &[[f32; 4]] = bytemuck::cast_slice(&view);
+        let xyz = |v: [f32; 4]| Vec3::new(v[0], v[1], v[2]);
+        Ok(values
+            .chunks_exact(RESULT_VEC4S as usize)
+            .map(|c| (xyz(c[0]), Mat3::from_cols(xyz(c[1]), xyz(c[2]), xyz(c[3]))))
+            .collect())
+    }
+}
