@@ -311,18 +311,84 @@ impl Evaluator<'_, 4> {
 }
 
 /// Batch evaluation of any number of points, `LANES` at a time.
+///
+/// Points are evaluated in Morton (Z-curve) order over their bounding box, so the lanes of one run
+/// lie near each other and a far brush is skipped for all of them at once ([`Op::SkipIfFar`] needs
+/// every lane far); results are written back in the caller's order.
 pub fn distances_batch(program: &Program, points: &[Vec3], out: &mut [f32]) {
-    const LANES: usize = 16;
+    const LANES: usize = 64;
+    let (lo, hi) = points
+        .iter()
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| {
+            (a.min(*p), b.max(*p))
+        });
+    let extent = (hi - lo).max(Vec3::splat(1e-20));
+    let mut order: Vec<(u32, u32)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            (
+                morton(((*p - lo) / extent).clamp(Vec3::ZERO, Vec3::ONE)),
+                i as u32,
+            )
+        })
+        .collect();
+    order.sort_unstable();
     let mut eval = program.evaluator::<LANES>();
-    let mut chunks = points.chunks_exact(LANES);
-    let mut outs = out.chunks_exact_mut(LANES);
-    for (pts, dst) in (&mut chunks).zip(&mut outs) {
-        let arr: [Vec3; LANES] = std::array::from_fn(|i| pts[i]);
-        dst.copy_from_slice(&eval.distances(arr));
+    let mut chunks = order.chunks_exact(LANES);
+    for chunk in &mut chunks {
+        let arr: [Vec3; LANES] = std::array::from_fn(|i| points[chunk[i].1 as usize]);
+        for (d, (_, i)) in eval.distances(arr).iter().zip(chunk) {
+            out[*i as usize] = *d;
+        }
     }
-    let rest = chunks.remainder();
     let mut single = program.evaluator::<1>();
-    for (p, d) in rest.iter().zip(outs.into_remainder()) {
-        *d = single.distance(*p);
+    for (_, i) in chunks.remainder() {
+        out[*i as usize] = single.distance(points[*i as usize]);
+    }
+}
+
+/// The 30-bit Morton code of a point in the unit cube (10 bits per axis, interleaved).
+fn morton(p: Vec3) -> u32 {
+    fn spread(v: f32) -> u32 {
+        let mut x = (v * 1023.0) as u32 & 0x3ff;
+        x = (x | (x << 16)) & 0x030000ff;
+        x = (x | (x << 8)) & 0x0300f00f;
+        x = (x | (x << 4)) & 0x030c30c3;
+        (x | (x << 2)) & 0x09249249
+    }
+    spread(p.x) | (spread(p.y) << 1) | (spread(p.z) << 2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    #[test]
+    fn batch_in_morton_order_returns_values_in_the_callers_order() {
+        let program = Scene::default_scene().compile().unwrap();
+        let points: Vec<Vec3> = (0..1000)
+            .map(|i| {
+                let f = i as f32;
+                Vec3::new(
+                    (f * 0.731).sin() * 3.0,
+                    (f * 0.377).cos() + 1.0,
+                    (f * 0.193).sin(),
+                )
+            })
+            .collect();
+        let mut out = vec![0.0; points.len()];
+        distances_batch(&program, &points, &mut out);
+        let mut single = program.evaluator::<1>();
+        for (p, d) in points.iter().zip(&out) {
+            let want = single.distance(*p);
+            // Lanes may skip a far brush together where a single point would not: identical up
+            // to rounding of the smooth joins.
+            assert!(
+                (d - want).abs() <= 1e-5 * (1.0 + want.abs()),
+                "at {p}: {d} vs {want}"
+            );
+        }
     }
 }
