@@ -19,6 +19,7 @@ pub mod hull;
 pub mod image;
 pub mod ir;
 pub mod noise;
+pub mod rig;
 pub mod scene;
 pub mod trace;
 pub mod validate;

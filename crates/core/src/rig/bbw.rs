@@ -1,0 +1,624 @@
+//! Bounded biharmonic weights on a regular grid (described in the [`rig`](crate::rig) docs).
+
+use faer::Side;
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, MatMut};
+use glam::{DQuat, DVec3, Vec3};
+
+use crate::deform::{GridWeights, GridWeightsError, Skin};
+use crate::eval::distances_batch;
+use crate::ir::Program;
+use crate::validate::{FieldPath, Validate, ValidationError};
+
+/// Settings of [`bounded_biharmonic_weights`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BbwSettings {
+    /// Grid cells along the longest axis of the shape's bounds (24 to 48 is typical).
+    pub resolution: u32,
+    /// Most active-set iterations per bone before giving up on exact convergence (reported in
+    /// [`BbwReport::converged`]).
+    pub max_iterations: u32,
+    /// A leaf joint's bone continues its parent's bone by this fraction of the parent's length.
+    pub leaf_length: f32,
+    /// Enforce `0 ≤ w ≤ 1`. Off gives plain (unbounded) biharmonic weights, for comparison.
+    pub enforce_bounds: bool,
+}
+
+impl Default for BbwSettings {
+    fn default() -> Self {
+        Self {
+            resolution: 32,
+            max_iterations: 64,
+            leaf_length: 0.5,
+            enforce_bounds: true,
+        }
+    }
+}
+
+/// Why weights could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BbwError {
+    /// The skeleton holds a value that is not allowed.
+    #[error(transparent)]
+    Invalid(#[from] ValidationError),
+    /// The skeleton has no joints.
+    #[error("the skeleton has no joints")]
+    NoJoints,
+    /// The resolution is too small.
+    #[error("the resolution must be at least 2 cells, found {0}")]
+    BadResolution(u32),
+    /// The shape's bounds are infinite or empty.
+    #[error("the shape's bounds must be finite and non-empty, found {min} to {max}")]
+    BadBounds {
+        /// Smallest corner.
+        min: Vec3,
+        /// Largest corner.
+        max: Vec3,
+    },
+    /// No grid node lies inside the shape.
+    #[error("no grid node lies inside the shape")]
+    EmptyShape,
+    /// A bone has no grid node inside the shape near it.
+    #[error("joint {joint} ({name:?}) has no grid node inside the shape near its bone")]
+    NoHandle {
+        /// Index of the joint.
+        joint: usize,
+        /// Its name.
+        name: String,
+    },
+    /// A connected part of the shape touches no bone, so its weights are undetermined.
+    #[error("a part of the shape ({nodes} grid nodes, near {at}) touches no bone")]
+    UnriggedRegion {
+        /// Active nodes in that part.
+        nodes: usize,
+        /// One of its nodes.
+        at: Vec3,
+    },
+    /// The sparse solver failed.
+    #[error("the solve for joint {joint} failed: {message}")]
+    Solver {
+        /// Index of the joint.
+        joint: usize,
+        /// What faer said.
+        message: String,
+    },
+    /// The weight grid could not be built.
+    #[error(transparent)]
+    Grid(#[from] GridWeightsError),
+}
+
+/// Figures of one weight computation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BbwReport {
+    /// Grid nodes per axis.
+    pub nodes: [u32; 3],
+    /// Edge length of a (cubic) cell.
+    pub cell: f32,
+    /// Nodes inside the shape or its shell, where weights are solved.
+    pub active_nodes: usize,
+    /// Handle nodes per joint.
+    pub handle_nodes: Vec<usize>,
+    /// Active-set iterations (Cholesky solves) per joint.
+    pub iterations: Vec<u32>,
+    /// Per joint, whether the active-set method converged within the iteration cap.
+    pub converged: Vec<bool>,
+}
+
+/// Weights with the figures and node data of their computation.
+#[derive(Debug, Clone)]
+pub struct BbwSolution {
+    /// The weight field.
+    pub weights: GridWeights,
+    /// Figures of the computation.
+    pub report: BbwReport,
+    // Node data for the tests' checks.
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) grid: Grid,
+    /// Normalised weights of the active nodes, `values[active * joints + joint]`.
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) values: Vec<f64>,
+    /// Per active node, the joint it is a handle of.
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) handle: Vec<Option<u32>>,
+}
+
+/// The grid and its active nodes.
+#[derive(Debug, Clone)]
+pub(crate) struct Grid {
+    pub(crate) min: Vec3,
+    pub(crate) cell: f32,
+    pub(crate) n: [usize; 3],
+    /// Grid index of each active node.
+    pub(crate) active: Vec<usize>,
+    /// Active index of each grid node, `u32::MAX` where inactive.
+    pub(crate) index: Vec<u32>,
+    /// Active neighbours (6-connected) of each active node, CSR.
+    pub(crate) nbr_ptr: Vec<usize>,
+    pub(crate) nbr: Vec<u32>,
+}
+
+impl Grid {
+    pub(crate) fn coords(&self, g: usize) -> [usize; 3] {
+        [
+            g % self.n[0],
+            (g / self.n[0]) % self.n[1],
+            g / (self.n[0] * self.n[1]),
+        ]
+    }
+
+    pub(crate) fn position(&self, g: usize) -> Vec3 {
+        let [i, j, k] = self.coords(g);
+        self.min + self.cell * Vec3::new(i as f32, j as f32, k as f32)
+    }
+
+    pub(crate) fn neighbours(&self, a: usize) -> &[u32] {
+        &self.nbr[self.nbr_ptr[a]..self.nbr_ptr[a + 1]]
+    }
+
+    /// Grid indices of the (up to 6) grid neighbours of grid node `g`.
+    fn grid_neighbours(&self, g: usize, out: &mut Vec<usize>) {
+        out.clear();
+        let c = self.coords(g);
+        let stride = [1, self.n[0], self.n[0] * self.n[1]];
+        for a in 0..3 {
+            if c[a] > 0 {
+                out.push(g - stride[a]);
+            }
+            if c[a] + 1 < self.n[a] {
+                out.push(g + stride[a]);
+            }
+        }
+    }
+}
+
+/// Bounded biharmonic weights of `skin`'s joints over `program`'s shape (see the
+/// [module docs](crate::rig)). `progress` is called with the fraction done, from 0 to 1.
+pub fn bounded_biharmonic_weights(
+    program: &Program,
+    skin: &Skin,
+    settings: &BbwSettings,
+    progress: &mut dyn FnMut(f32),
+) -> Result<GridWeights, BbwError> {
+    solve_bbw(program, skin, settings, progress).map(|s| s.weights)
+}
+
+/// [`bounded_biharmonic_weights`] with the figures of the computation.
+pub fn solve_bbw(
+    program: &Program,
+    skin: &Skin,
+    settings: &BbwSettings,
+    progress: &mut dyn FnMut(f32),
+) -> Result<BbwSolution, BbwError> {
+    skin.validate(&FieldPath::root())?;
+    let joints = skin.joints.len();
+    if joints == 0 {
+        return Err(BbwError::NoJoints);
+    }
+    if settings.resolution < 2 {
+        return Err(BbwError::BadResolution(settings.resolution));
+    }
+    let bounds = program.bounds;
+    if !bounds.is_finite() || bounds.is_empty() {
+        return Err(BbwError::BadBounds {
+            min: bounds.min,
+            max: bounds.max,
+        });
+    }
+    progress(0.0);
+    let grid = build_grid(program, settings)?;
+    let m = grid.active.len();
+    let bones = bone_segments(skin, settings.leaf_length);
+    let handle = assign_handles(&grid, &bones);
+    let mut handle_nodes = vec![0usize; joints];
+    for h in handle.iter().flatten() {
+        handle_nodes[*h as usize] += 1;
+    }
+    if let Some(joint) = handle_nodes.iter().position(|&c| c == 0) {
+        return Err(BbwError::NoHandle {
+            joint,
+            name: skin.joints[joint].name.clone(),
+        });
+    }
+    check_components(&grid, &handle)?;
+    progress(0.05);
+
+    let q = biharmonic(&grid);
+    let mut values = vec![0.0f64; m * joints];
+    let mut iterations = vec![0u32; joints];
+    let mut converged = vec![true; joints];
+    if joints == 1 {
+        values.iter_mut().for_each(|v| *v = 1.0);
+    } else {
+        for j in 0..joints {
+            let (w, its, ok) = solve_bone(&q, &handle, j as u32, settings)
+                .map_err(|message| BbwError::Solver { joint: j, message })?;
+            for (a, v) in w.into_iter().enumerate() {
+                values[a * joints + j] = v;
+            }
+            iterations[j] = its;
+            converged[j] = ok;
+            progress(0.05 + 0.9 * (j + 1) as f32 / joints as f32);
+        }
+    }
+    // Partition of unity. With the bounds enforced the sums are already close to one (the
+    // constraints break the exact sum of unconstrained biharmonic functions only slightly).
+    for row in values.chunks_mut(joints) {
+        if settings.enforce_bounds {
+            // Undo rounding below the solver's tolerance (≤ 1e-9) only.
+            row.iter_mut().for_each(|w| *w = w.clamp(0.0, 1.0));
+        }
+        let sum: f64 = row.iter().sum();
+        if sum.abs() > 1e-12 {
+            row.iter_mut().for_each(|w| *w /= sum);
+        } else {
+            row.iter_mut().for_each(|w| *w = 1.0 / joints as f64);
+        }
+    }
+    let weights = grid_weights(&grid, &values, joints)?;
+    progress(1.0);
+    Ok(BbwSolution {
+        weights,
+        report: BbwReport {
+            nodes: grid.n.map(|n| n as u32),
+            cell: grid.cell,
+            active_nodes: m,
+            handle_nodes,
+            iterations,
+            converged,
+        },
+        grid,
+        values,
+        handle,
+    })
+}
+
+fn build_grid(program: &Program, settings: &BbwSettings) -> Result<Grid, BbwError> {
+    let bounds = program.bounds;
+    let size = bounds.size();
+    let cell = size.max_element() / settings.resolution as f32;
+    let min = bounds.min - Vec3::splat(2.0 * cell);
+    let n = [0, 1, 2].map(|a| ((size[a] / cell).ceil() as usize + 5).max(2));
+    let total = n[0] * n[1] * n[2];
+    let mut grid = Grid {
+        min,
+        cell,
+        n,
+        active: Vec::new(),
+        index: vec![u32::MAX; total],
+        nbr_ptr: vec![0],
+        nbr: Vec::new(),
+    };
+    let points: Vec<Vec3> = (0..total).map(|g| grid.position(g)).collect();
+    let mut dist = vec![0.0f32; total];
+    distances_batch(program, &points, &mut dist);
+    let margin = cell * 3f32.sqrt() * program.lipschitz.max(1.0);
+    for (g, d) in dist.iter().enumerate() {
+        if *d < margin {
+            grid.index[g] = grid.active.len() as u32;
+            grid.active.push(g);
+        }
+    }
+    if grid.active.is_empty() {
+        return Err(BbwError::EmptyShape);
+    }
+    let mut around = Vec::with_capacity(6);
+    for a in 0..grid.active.len() {
+        grid.grid_neighbours(grid.active[a], &mut around);
+        for &g in &around {
+            if grid.index[g] != u32::MAX {
+                grid.nbr.push(grid.index[g]);
+            }
+        }
+        grid.nbr_ptr.push(grid.nbr.len());
+    }
+    Ok(grid)
+}
+
+/// World rest-space segments of each joint's bone.
+fn bone_segments(skin: &Skin, leaf_length: f32) -> Vec<Vec<(Vec3, Vec3)>> {
+    let mut world: Vec<(DQuat, DVec3)> = Vec::with_capacity(skin.joints.len());
+    for joint in &skin.joints {
+        let rotation = joint.rest.rotation.as_dquat().normalize();
+        let translation = joint.rest.translation.as_dvec3();
+        world.push(match joint.parent {
+            Some(p) => {
+                let (pr, pt) = world[p as usize];
+                (pr * rotation, pr * translation + pt)
+            }
+            None => (rotation, translation),
+        });
+    }
+    let pos: Vec<Vec3> = world.iter().map(|(_, t)| t.as_vec3()).collect();
+    let mut segments = vec![Vec::new(); skin.joints.len()];
+    for (j, joint) in skin.joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            segments[p as usize].push((pos[p as usize], pos[j]));
+        }
+    }
+    for (j, joint) in skin.joints.iter().enumerate() {
+        if segments[j].is_empty() {
+            let end = match joint.parent {
+                Some(p) => pos[j] + (pos[j] - pos[p as usize]) * leaf_length,
+                None => pos[j],
+            };
+            segments[j].push((pos[j], end));
+        }
+    }
+    segments
+}
+
+fn segment_distance(p: Vec3, (a, b): (Vec3, Vec3)) -> f32 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).length()
+}
+
+/// Each active node's bone, where the nearest bone is within half a cell diagonal.
+fn assign_handles(grid: &Grid, bones: &[Vec<(Vec3, Vec3)>]) -> Vec<Option<u32>> {
+    let reach = 0.5 * grid.cell * 3f32.sqrt() * (1.0 + 1e-4);
+    grid.active
+        .iter()
+        .map(|&g| {
+            let p = grid.position(g);
+            let mut best: Option<(u32, f32)> = None;
+            for (j, segs) in bones.iter().enumerate() {
+                let d = segs
+                    .iter()
+                    .map(|&s| segment_distance(p, s))
+                    .fold(f32::INFINITY, f32::min);
+                if d <= reach && best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some((j as u32, d));
+                }
+            }
+            best.map(|(j, _)| j)
+        })
+        .collect()
+}
+
+/// Every connected part of the active set must hold a handle (else `Q` on the free nodes is
+/// singular: a constant there costs no energy).
+fn check_components(grid: &Grid, handle: &[Option<u32>]) -> Result<(), BbwError> {
+    let m = grid.active.len();
+    let mut seen = vec![false; m];
+    let mut stack = Vec::new();
+    for start in 0..m {
+        if seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let (mut count, mut rigged) = (0usize, false);
+        while let Some(a) = stack.pop() {
+            count += 1;
+            rigged |= handle[a].is_some();
+            for &b in grid.neighbours(a) {
+                if !seen[b as usize] {
+                    seen[b as usize] = true;
+                    stack.push(b as usize);
+                }
+            }
+        }
+        if !rigged {
+            return Err(BbwError::UnriggedRegion {
+                nodes: count,
+                at: grid.position(grid.active[start]),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `Q = LᵀL` over the active nodes as CSR rows with sorted columns.
+pub(crate) struct Sparse {
+    pub(crate) ptr: Vec<usize>,
+    pub(crate) col: Vec<u32>,
+    pub(crate) val: Vec<f64>,
+}
+
+impl Sparse {
+    fn row(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        (self.ptr[i]..self.ptr[i + 1]).map(|e| (self.col[e] as usize, self.val[e]))
+    }
+}
+
+fn biharmonic(grid: &Grid) -> Sparse {
+    let m = grid.active.len();
+    // L = D − A; L is symmetric, so (LᵀL)ᵢₖ = Σₘ Lᵢₘ Lₘₖ.
+    let l_row = |i: usize| {
+        let nb = grid.neighbours(i);
+        std::iter::once((i, nb.len() as f64)).chain(nb.iter().map(|&k| (k as usize, -1.0)))
+    };
+    let mut q = Sparse {
+        ptr: vec![0],
+        col: Vec::new(),
+        val: Vec::new(),
+    };
+    let mut row: Vec<(usize, f64)> = Vec::new();
+    for i in 0..m {
+        row.clear();
+        for (mid, a) in l_row(i) {
+            for (k, b) in l_row(mid) {
+                row.push((k, a * b));
+            }
+        }
+        row.sort_unstable_by_key(|e| e.0);
+        let mut last = usize::MAX;
+        for &(k, v) in &row {
+            if k == last {
+                *q.val.last_mut().expect("a previous entry") += v;
+            } else {
+                q.col.push(k as u32);
+                q.val.push(v);
+                last = k;
+            }
+        }
+        q.ptr.push(q.col.len());
+    }
+    q
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum State {
+    Handle,
+    Free,
+    Lower,
+    Upper,
+}
+
+/// One bone's weights on the active nodes, the iterations used and whether they converged.
+pub(crate) fn solve_bone(
+    q: &Sparse,
+    handle: &[Option<u32>],
+    joint: u32,
+    settings: &BbwSettings,
+) -> Result<(Vec<f64>, u32, bool), String> {
+    const TOL: f64 = 1e-9;
+    let m = handle.len();
+    let mut w: Vec<f64> = handle
+        .iter()
+        .map(|h| if *h == Some(joint) { 1.0 } else { 0.0 })
+        .collect();
+    let mut state: Vec<State> = handle
+        .iter()
+        .map(|h| {
+            if h.is_some() {
+                State::Handle
+            } else {
+                State::Free
+            }
+        })
+        .collect();
+    let mut slot = vec![usize::MAX; m];
+    let mut iterations = 0;
+    loop {
+        iterations += 1;
+        // Solve Q_UU x_U = −Q_UK w_K on the unknowns U (free nodes off their bounds).
+        let unknowns: Vec<usize> = (0..m).filter(|&i| state[i] == State::Free).collect();
+        for (s, &i) in unknowns.iter().enumerate() {
+            slot[i] = s;
+        }
+        if !unknowns.is_empty() {
+            let mut triplets = Vec::with_capacity(unknowns.len() * 13);
+            let mut rhs = Mat::<f64>::zeros(unknowns.len(), 1);
+            for (r, &i) in unknowns.iter().enumerate() {
+                let mut b = 0.0;
+                for (k, v) in q.row(i) {
+                    if state[k] == State::Free {
+                        if slot[k] >= r {
+                            triplets.push(Triplet::new(slot[k], r, v));
+                        }
+                    } else {
+                        b -= v * w[k];
+                    }
+                }
+                rhs[(r, 0)] = b;
+            }
+            let n = unknowns.len();
+            let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
+                .map_err(|e| format!("{e:?}"))?;
+            let llt = matrix
+                .sp_cholesky(Side::Lower)
+                .map_err(|e| format!("{e:?}"))?;
+            let rhs_mut: MatMut<'_, f64> = rhs.as_mut();
+            llt.solve_in_place(rhs_mut);
+            for (r, &i) in unknowns.iter().enumerate() {
+                w[i] = rhs[(r, 0)];
+            }
+        }
+        for &i in &unknowns {
+            slot[i] = usize::MAX;
+        }
+        if !settings.enforce_bounds {
+            return Ok((w, iterations, true));
+        }
+        // Move violators onto their bounds; release bound nodes with the wrong multiplier sign.
+        let mut changed = false;
+        for i in 0..m {
+            match state[i] {
+                State::Handle => {}
+                State::Free => {
+                    if w[i] < -TOL {
+                        state[i] = State::Lower;
+                        w[i] = 0.0;
+                        changed = true;
+                    } else if w[i] > 1.0 + TOL {
+                        state[i] = State::Upper;
+                        w[i] = 1.0;
+                        changed = true;
+                    }
+                }
+                State::Lower | State::Upper => {
+                    // The multiplier is the energy gradient (Q w)ᵢ: at the lower bound it must
+                    // be ≥ 0, at the upper ≤ 0, or moving inwards would lower the energy.
+                    let g: f64 = q.row(i).map(|(k, v)| v * w[k]).sum();
+                    let wrong = if state[i] == State::Lower {
+                        g < -TOL
+                    } else {
+                        g > TOL
+                    };
+                    if wrong {
+                        state[i] = State::Free;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            return Ok((w, iterations, true));
+        }
+        if iterations >= settings.max_iterations {
+            return Ok((w, iterations, false));
+        }
+    }
+}
+
+/// The grid weights, inactive nodes taking the weights of the nearest active node (by a
+/// breadth-first fill over the grid).
+fn grid_weights(grid: &Grid, values: &[f64], joints: usize) -> Result<GridWeights, BbwError> {
+    let total = grid.index.len();
+    let mut source = vec![u32::MAX; total];
+    let mut queue = std::collections::VecDeque::new();
+    for (a, &g) in grid.active.iter().enumerate() {
+        source[g] = a as u32;
+        queue.push_back(g);
+    }
+    let mut around = Vec::with_capacity(6);
+    while let Some(g) = queue.pop_front() {
+        grid.grid_neighbours(g, &mut around);
+        for &h in &around {
+            if source[h] == u32::MAX {
+                source[h] = source[g];
+                queue.push_back(h);
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(total * joints);
+    for &a in &source {
+        let a = a as usize;
+        out.extend(
+            values[a * joints..(a + 1) * joints]
+                .iter()
+                .map(|&v| v as f32),
+        );
+    }
+    let max = grid.min
+        + grid.cell
+            * Vec3::new(
+                (grid.n[0] - 1) as f32,
+                (grid.n[1] - 1) as f32,
+                (grid.n[2] - 1) as f32,
+            );
+    Ok(GridWeights::new(
+        grid.min,
+        max,
+        grid.n.map(|n| n as u32),
+        joints,
+        out,
+    )?)
+}
