@@ -19,6 +19,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod compute;
 mod context;
 pub mod kernels;
 mod program;

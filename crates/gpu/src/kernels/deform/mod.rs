@@ -15,6 +15,7 @@
 #[cfg(test)]
 mod tests;
 
+use crate::compute::{buffer_with, dispatch_and_read};
 use crate::context::{GpuContext, GpuError};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Vec3};
@@ -364,13 +365,6 @@ fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLay
     }
 }
 
-fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: buffer.as_entire_binding(),
-    }
-}
-
 impl<'a> GpuDeformer<'a> {
     /// Builds the kernel on `context`'s device.
     pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
@@ -445,72 +439,33 @@ impl<'a> GpuDeformer<'a> {
         };
         let point_data: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
 
-        let readback = context.checked("running the deform kernel", || {
-            let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sinew deform params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            let point_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sinew deform points"),
-                contents: bytemuck::cast_slice(&point_data),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-            let result_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sinew deform results"),
-                size: bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            });
-            let readback = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sinew deform readback"),
-                size: bytes,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sinew deform"),
-                layout: &self.layout,
-                entries: &[
-                    entry(0, &params_buffer),
-                    entry(1, &stack.layer_buffer),
-                    entry(2, &stack.data_buffer),
-                    entry(3, &point_buffer),
-                    entry(4, &result_buffer),
-                ],
-            });
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("sinew deform"),
-            });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("sinew deform"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.dispatch_workgroups(groups as u32, 1, 1);
-            }
-            encoder.copy_buffer_to_buffer(&result_buffer, 0, &readback, 0, bytes);
-            context.queue.submit([encoder.finish()]);
-            readback
-        })?;
-
-        let (sender, receiver) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |result| {
-            let _ = sender.send(result);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        receiver
-            .recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let view = readback
-            .get_mapped_range(..)
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let values: &[[f32; 4]] = bytemuck::cast_slice(&view);
+        let params_buffer = buffer_with(
+            context,
+            "sinew deform params",
+            bytemuck::bytes_of(&params),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let point_buffer = buffer_with(
+            context,
+            "sinew deform points",
+            bytemuck::cast_slice(&point_data),
+            wgpu::BufferUsages::STORAGE,
+        );
+        let bytes_back = dispatch_and_read(
+            context,
+            "running the deform kernel",
+            &self.pipeline,
+            &self.layout,
+            &[
+                &params_buffer,
+                &stack.layer_buffer,
+                &stack.data_buffer,
+                &point_buffer,
+            ],
+            bytes,
+            groups as u32,
+        )?;
+        let values: &[[f32; 4]] = bytemuck::cast_slice(&bytes_back);
         let xyz = |v: [f32; 4]| Vec3::new(v[0], v[1], v[2]);
         Ok(values
             .chunks_exact(RESULT_VEC4S as usize)

@@ -11,11 +11,11 @@
 #[cfg(test)]
 mod tests;
 
+use crate::compute::{buffer_with, dispatch_and_read};
 use crate::context::{GpuContext, GpuError};
 use crate::program::GpuProgram;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
-use wgpu::util::DeviceExt;
 
 /// The kernel body, without the generated prelude.
 pub const EVAL_WGSL: &str = include_str!("eval.wgsl");
@@ -183,89 +183,45 @@ impl<'a> GpuEvaluator<'a> {
             None => vec![[0.0; 4]],
         };
 
-        let readback = context.checked("running the eval kernel", || {
-            let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sinew eval params"),
-                contents: bytemuck::bytes_of(&params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            let point_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sinew eval points"),
-                contents: bytemuck::cast_slice(&point_data),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-            let input_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("sinew eval inputs"),
-                contents: bytemuck::cast_slice(&input_data),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-            let result_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sinew eval results"),
-                size: bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            });
-            let readback = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sinew eval readback"),
-                size: bytes,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sinew eval"),
-                layout: &self.layout,
-                entries: &[
-                    entry(0, &program.header),
-                    entry(1, &program.instr_buffer),
-                    entry(2, &program.const_buffer),
-                    entry(3, &params_buffer),
-                    entry(4, &point_buffer),
-                    entry(5, &input_buffer),
-                    entry(6, &result_buffer),
-                ],
-            });
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("sinew eval"),
-            });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("sinew eval"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.dispatch_workgroups(groups as u32, 1, 1);
-            }
-            encoder.copy_buffer_to_buffer(&result_buffer, 0, &readback, 0, bytes);
-            context.queue.submit([encoder.finish()]);
-            readback
-        })?;
-
-        let (sender, receiver) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |result| {
-            let _ = sender.send(result);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        receiver
-            .recv()
-            .map_err(|e| GpuError::Readback(e.to_string()))?
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let view = readback
-            .get_mapped_range(..)
-            .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let values: &[[f32; 4]] = bytemuck::cast_slice(&view);
+        let storage = wgpu::BufferUsages::STORAGE;
+        let params_buffer = buffer_with(
+            context,
+            "sinew eval params",
+            bytemuck::bytes_of(&params),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let point_buffer = buffer_with(
+            context,
+            "sinew eval points",
+            bytemuck::cast_slice(&point_data),
+            storage,
+        );
+        let input_buffer = buffer_with(
+            context,
+            "sinew eval inputs",
+            bytemuck::cast_slice(&input_data),
+            storage,
+        );
+        let bytes_back = dispatch_and_read(
+            context,
+            "running the eval kernel",
+            &self.pipeline,
+            &self.layout,
+            &[
+                &program.header,
+                &program.instr_buffer,
+                &program.const_buffer,
+                &params_buffer,
+                &point_buffer,
+                &input_buffer,
+            ],
+            bytes,
+            groups as u32,
+        )?;
+        let values: &[[f32; 4]] = bytemuck::cast_slice(&bytes_back);
         Ok(values
             .iter()
             .map(|v| (v[0], Vec3::new(v[1], v[2], v[3])))
             .collect())
-    }
-}
-
-fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: buffer.as_entire_binding(),
     }
 }
