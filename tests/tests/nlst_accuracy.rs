@@ -42,21 +42,8 @@ fn run(scene: &Scene, name: &str, method: Method) -> MethodRender {
 /// hits as a fraction of the scene diagonal.
 fn compare(scene: &Scene, a: &MethodRender, truth: &MethodRender) -> (f64, f64) {
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
-    let mut mismatch = 0usize;
-    let mut errors = Vec::new();
-    for (x, y) in a.render.depth.iter().zip(&truth.render.depth) {
-        match (x.is_finite(), y.is_finite()) {
-            (true, true) => errors.push(((x - y).abs() as f64) / diagonal),
-            (false, false) => {}
-            _ => mismatch += 1,
-        }
-    }
-    errors.sort_by(f64::total_cmp);
-    let p99 = errors
-        .get(((errors.len().max(1) - 1) as f64 * 0.99) as usize)
-        .copied()
-        .unwrap_or(0.0);
-    (mismatch as f64 / a.render.depth.len() as f64, p99)
+    let score = sinew_editor::accuracy_against(diagonal, a, truth);
+    (score.mismatch_pct / 100.0, score.depth_p99_rel)
 }
 
 fn check_scene(name: &str) {

@@ -8,7 +8,7 @@ mod render_cmd;
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
 
-pub use eval::weights_for;
+pub use eval::{Accuracy, accuracy_against, weights_for};
 pub use heatmap::colormap;
 
 /// sinew: sculpt, deform and render signed-distance-field shapes.

@@ -10,7 +10,7 @@ mod charts;
 mod grids;
 mod sweep;
 
-pub use sweep::weights_for;
+pub use sweep::{Error as Accuracy, compare as accuracy_against, weights_for};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};

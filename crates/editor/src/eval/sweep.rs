@@ -211,7 +211,8 @@ pub struct Error {
     pub meets_bar: bool,
 }
 
-/// Scores `a` against `truth` (as `tests/tests/nlst_accuracy.rs` does, plus RMSE and PSNR).
+/// Scores `a` against `truth`: hit/miss mismatch, depth RMSE and 99th percentile relative to
+/// `diagonal`, and image PSNR. The evaluation and the accuracy tests both judge by it.
 pub fn compare(diagonal: f64, a: &MethodRender, truth: &MethodRender) -> Error {
     let mut mismatch = 0usize;
     let mut errors = Vec::new();
