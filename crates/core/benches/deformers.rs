@@ -90,7 +90,14 @@ fn skin(mode: SkinMode) -> (Deformer, SharedWeights) {
         },
     )
     .expect("the hat weights sum to one at every node");
-    (Deformer::Skin(Skin { joints, mode }), Arc::new(weights))
+    (
+        Deformer::Skin(Skin {
+            joints,
+            mode,
+            clips: Vec::new(),
+        }),
+        Arc::new(weights),
+    )
 }
 
 fn bench_stack(c: &mut Criterion, name: &str, deformers: &[Deformer], weights: &[SharedWeights]) {

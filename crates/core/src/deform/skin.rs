@@ -8,6 +8,7 @@ use glam::{DMat3, DQuat, DVec3, Mat3, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::{Deform, Evaluation, Support, WeightField, outer};
+use crate::rig::Clip;
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 /// A rigid transform, `p ↦ rotation · p + translation`.
@@ -31,11 +32,12 @@ impl Default for Pose {
 }
 
 /// One joint of a skeleton, placed relative to its parent.
+///
+/// In a scene file `posed` may be left out: the joint then stays at its rest transform.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-#[serde(default)]
+#[serde(from = "JointFile", into = "JointFile")]
 pub struct Joint {
-    /// A name for people; not used by the maths.
+    /// The joint's name, unique within its skeleton; clips and glTF files name joints by it.
     pub name: String,
     /// Index of the parent joint, which must come earlier in the list; `None` for a root.
     pub parent: Option<u32>,
@@ -43,6 +45,40 @@ pub struct Joint {
     pub rest: Pose,
     /// The joint's transform relative to its parent in the posed skeleton.
     pub posed: Pose,
+}
+
+/// A [`Joint`] as the scene file spells it: `posed` is optional and defaults to `rest`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+#[serde(default)]
+struct JointFile {
+    name: String,
+    parent: Option<u32>,
+    rest: Pose,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    posed: Option<Pose>,
+}
+
+impl From<JointFile> for Joint {
+    fn from(f: JointFile) -> Self {
+        Self {
+            name: f.name,
+            parent: f.parent,
+            rest: f.rest,
+            posed: f.posed.unwrap_or(f.rest),
+        }
+    }
+}
+
+impl From<Joint> for JointFile {
+    fn from(j: Joint) -> Self {
+        Self {
+            name: j.name,
+            parent: j.parent,
+            rest: j.rest,
+            posed: (j.posed != j.rest).then_some(j.posed),
+        }
+    }
 }
 
 /// How joint transforms are blended.
@@ -67,6 +103,8 @@ pub struct Skin {
     pub joints: Vec<Joint>,
     /// How the joints' transforms are blended.
     pub mode: SkinMode,
+    /// Animation clips that pose the joints over time (`sinew render --frame`).
+    pub clips: Vec<Clip>,
 }
 
 impl Validate for Pose {
@@ -89,22 +127,106 @@ impl Validate for Pose {
     }
 }
 
+/// Bones shorter than this (a child's rest offset from its parent) are an error: a bone of
+/// zero length has no direction to weigh space along.
+pub const MIN_BONE_LENGTH: f32 = 1e-5;
+
 impl Validate for Skin {
     fn validate(&self, path: &FieldPath) -> Result<(), ValidationError> {
         let joints = path.field("joints");
         for (index, joint) in self.joints.iter().enumerate() {
             let at = joints.index(index);
-            if let Some(parent) = joint.parent
-                && parent as usize >= index
+            if joint.name.trim().is_empty() {
+                return Err(at.field("name").error("a joint needs a name"));
+            }
+            if let Some(first) = self.joints[..index]
+                .iter()
+                .position(|j| j.name == joint.name)
             {
-                return Err(at.field("parent").error(format!(
-                    "must name an earlier joint (below {index}), found {parent}"
+                return Err(at.field("name").error(format!(
+                    "duplicate joint name {:?} (also joint {first})",
+                    joint.name
                 )));
+            }
+            if let Some(parent) = joint.parent {
+                let parent_at = at.field("parent");
+                if parent as usize >= self.joints.len() {
+                    return Err(parent_at.error(format!(
+                        "names joint {parent}, but there are only {} joints",
+                        self.joints.len()
+                    )));
+                }
+                if parent as usize >= index {
+                    return Err(parent_at.error(match self.cycle_from(index) {
+                        Some(cycle) => format!("the parents form a cycle: {cycle}"),
+                        None => format!(
+                            "must name an earlier joint (below {index}), found {parent}: list parents before their children"
+                        ),
+                    }));
+                }
+                if joint.rest.translation.length() < MIN_BONE_LENGTH {
+                    return Err(at.field("rest").field("translation").error(format!(
+                        "the bone from {:?} to {:?} has zero length; place the joint away from its parent",
+                        self.joints[parent as usize].name, joint.name
+                    )));
+                }
             }
             joint.rest.validate(&at.field("rest"))?;
             joint.posed.validate(&at.field("posed"))?;
         }
+        let clips = path.field("clips");
+        for (c, clip) in self.clips.iter().enumerate() {
+            let at = clips.index(c);
+            if let Some(first) = self.clips[..c].iter().position(|o| o.name == clip.name) {
+                return Err(at.field("name").error(format!(
+                    "duplicate clip name {:?} (also clip {first})",
+                    clip.name
+                )));
+            }
+            let tracks = at.field("tracks");
+            for (t, track) in clip.tracks.iter().enumerate() {
+                let track_at = tracks.index(t);
+                if !self.joints.iter().any(|j| j.name == track.joint) {
+                    return Err(track_at.field("joint").error(format!(
+                        "names joint {:?}, which the skeleton does not have",
+                        track.joint
+                    )));
+                }
+                if let Some(first) = clip.tracks[..t].iter().position(|o| o.joint == track.joint) {
+                    return Err(track_at.field("joint").error(format!(
+                        "joint {:?} already has a track in this clip (track {first})",
+                        track.joint
+                    )));
+                }
+                track.validate_keys(&track_at)?;
+            }
+        }
         Ok(())
+    }
+}
+
+impl Skin {
+    /// The chain of names around a parent cycle through joint `start`, if there is one.
+    fn cycle_from(&self, start: usize) -> Option<String> {
+        let mut seen = vec![start];
+        let mut at = start;
+        while let Some(parent) = self.joints[at].parent {
+            let parent = parent as usize;
+            if parent >= self.joints.len() {
+                return None;
+            }
+            if let Some(pos) = seen.iter().position(|&s| s == parent) {
+                let mut names: Vec<&str> = seen[pos..]
+                    .iter()
+                    .map(|&i| self.joints[i].name.as_str())
+                    .collect();
+                names.push(self.joints[parent].name.as_str());
+                return Some(names.join(" → "));
+            }
+            seen.push(parent);
+            at = parent;
+        }
+        None
     }
 }
 

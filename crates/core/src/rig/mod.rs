@@ -1,4 +1,8 @@
-//! Rigging: skinning weights computed from the shape and its skeleton.
+//! Rigging: animation clips that pose a skeleton, and skinning weights computed from the shape
+//! and its skeleton.
+//!
+//! The skeleton itself is the [`Skin`](crate::deform::Skin) deformer's joint list; [`Clip`]s
+//! (in `animation`) pose it over time.
 //!
 //! [`bounded_biharmonic_weights`] computes bounded biharmonic weights (Jacobson et al. 2011)
 //! volumetrically on a regular grid over the shape and returns them as a [`GridWeights`]
@@ -26,8 +30,10 @@
 //!
 //! [`GridWeights`]: crate::deform::GridWeights
 
+mod animation;
 mod bbw;
 
+pub use animation::{Clip, Interpolation, MAX_TRACK_KEYS, Track};
 pub use bbw::{
     BbwError, BbwReport, BbwSettings, BbwSolution, bounded_biharmonic_weights, solve_bbw,
 };

@@ -7,8 +7,8 @@ use crate::deform::testing::{Rng, STEP, TOLERANCE, check_jacobian};
 /// A chain of three joints up the y axis: a root at the origin, an elbow at y = 1, a wrist at
 /// y = 2 (rest transforms are relative to the parent).
 fn arm(mode: SkinMode) -> Skin {
-    let joint = |parent: Option<u32>, y: f32| Joint {
-        name: String::new(),
+    let joint = |name: &str, parent: Option<u32>, y: f32| Joint {
+        name: name.to_owned(),
         parent,
         rest: Pose {
             translation: Vec3::new(0.0, y, 0.0),
@@ -20,8 +20,13 @@ fn arm(mode: SkinMode) -> Skin {
         },
     };
     Skin {
-        joints: vec![joint(None, 0.0), joint(Some(0), 1.0), joint(Some(1), 1.0)],
+        joints: vec![
+            joint("root", None, 0.0),
+            joint("elbow", Some(0), 1.0),
+            joint("wrist", Some(1), 1.0),
+        ],
         mode,
+        clips: Vec::new(),
     }
 }
 
@@ -157,6 +162,8 @@ fn dqs_keeps_the_blend_rigid_where_lbs_shrinks_it() {
     // Halfway between a still root and an elbow turned by 180°, LBS averages the two points and
     // collapses space; DQS turns it by 90° and keeps det J near 1.
     let mut skeleton = arm(SkinMode::Lbs);
+    // A second root at the first one's place (a bone of zero length is not allowed).
+    skeleton.joints[1].parent = None;
     skeleton.joints[1].rest.translation = Vec3::ZERO;
     skeleton.joints[1].posed.translation = Vec3::ZERO;
     skeleton.joints[1].posed.rotation =

@@ -126,7 +126,11 @@ fn random_deformer(rng: &mut Rng) -> Deformer {
             } else {
                 SkinMode::Dqs
             };
-            Deformer::Skin(Skin { joints, mode })
+            Deformer::Skin(Skin {
+                joints,
+                mode,
+                clips: Vec::new(),
+            })
         }
     }
 }
