@@ -95,6 +95,7 @@ fn skin(mode: SkinMode) -> (Deformer, SharedWeights) {
             joints,
             mode,
             clips: Vec::new(),
+            ..Skin::default()
         }),
         Arc::new(weights),
     )

@@ -15,6 +15,7 @@ pub mod brush;
 pub mod camera;
 pub mod deform;
 pub mod eval;
+pub mod gltf;
 pub mod hull;
 pub mod image;
 pub mod ir;

@@ -2,7 +2,9 @@
 //! can drive exactly what the binary runs.
 
 mod eval;
+mod export_cmd;
 mod heatmap;
+mod import_cmd;
 mod render_cmd;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +28,12 @@ enum Command {
     /// Sweep every method over its parameters on the benchmark scenes against the ground truth;
     /// write tables, charts and image grids.
     Eval(eval::EvalArgs),
+    /// Export the (posed) surface as a binary glTF mesh, or with --skinned the rest surface with
+    /// its skeleton, weights and animations.
+    ExportMesh(export_cmd::ExportArgs),
+    /// Add a glTF file's skeleton and animation clips to a scene (merged by joint name into its
+    /// skin, or as a new skin) and save the scene.
+    ImportGltf(import_cmd::ImportArgs),
 }
 
 /// Runs the command line `args` (the first item is the program name).
@@ -48,5 +56,7 @@ where
     match cli.command {
         Command::Render(args) => render_cmd::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::ExportMesh(args) => export_cmd::run(&args),
+        Command::ImportGltf(args) => import_cmd::run(&args),
     }
 }

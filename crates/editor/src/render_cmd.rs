@@ -1,10 +1,16 @@
-//! `sinew render`: load a scene, render it with the chosen method, write the image and side
+//! `sinew render`: load a scene, pose it from its animation, give its skins their weights,
+//! render it with the chosen method (one image or a numbered sequence), write the image and side
 //! outputs.
 
+mod animation;
+
 use crate::heatmap;
+use animation::{FrameRange, frame_file_name, pose};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sinew_core::deform::{Deformer, SharedWeights};
 use sinew_core::hull::HullSettings;
+use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::{Scene, check_resolution};
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
@@ -42,9 +48,22 @@ pub enum MethodName {
 pub struct RenderArgs {
     /// Scene file (RON); without one, the embedded default creature is rendered.
     scene: Option<PathBuf>,
-    /// Where to write the image (PNG).
-    #[arg(long, default_value = "render.png")]
-    out: PathBuf,
+    /// Where to write the image (PNG; default render.png), or with --frames the folder the
+    /// numbered frames go to.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The animation clip to pose the scene from (default: each skin's first clip).
+    #[arg(long)]
+    clip: Option<String>,
+    /// Pose the scene at frame N of its animation: time N / the scene's render.frame_rate.
+    #[arg(long, conflicts_with_all = ["time", "frames"])]
+    frame: Option<u32>,
+    /// Pose the scene at T seconds into its animation.
+    #[arg(long, conflicts_with = "frames", allow_negative_numbers = true)]
+    time: Option<f32>,
+    /// Render frames A..B (both included) to --out DIR/frame_0000.png, frame_0001.png, …
+    #[arg(long, value_name = "A..B")]
+    frames: Option<String>,
     /// Image width in pixels (overrides the scene's).
     #[arg(long)]
     width: Option<u32>,
@@ -106,7 +125,7 @@ impl RenderArgs {
         }
         nlst.newton_start = !self.no_newton_start;
         let method = match self.method {
-            MethodName::Auto if scene.deformers.is_empty() => Method::Undeformed,
+            MethodName::Auto if moves_nothing(scene) => Method::Undeformed,
             MethodName::Auto | MethodName::Nlst => Method::Nlst(nlst),
             MethodName::NlstPlus => Method::Nlst(NlstSettings {
                 rk_tolerance: nlst.rk_tolerance,
@@ -146,11 +165,53 @@ impl RenderArgs {
     }
 }
 
+/// Whether the scene's deformers leave every point in place: there are none, or all are skins at
+/// their rest pose.
+fn moves_nothing(scene: &Scene) -> bool {
+    scene.deformers.iter().all(|d| match d {
+        Deformer::Skin(skin) => skin.is_at_rest(),
+        _ => false,
+    })
+}
+
+/// A progress bar over `len` steps that stays hidden for the first second.
+fn delayed_bar(len: u64, template: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template(template)
+            .expect("the progress template is valid")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// The weight fields of the scene's skins, from the cache or computed (with a progress bar when
+/// that takes over a second).
+fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
+    if !scene.deformers.iter().any(|d| matches!(d, Deformer::Skin(_))) {
+        return Ok(Vec::new());
+    }
+    let bar = delayed_bar(1000, "{spinner} skinning weights [{bar:40}] {percent} %, {eta} left");
+    let start = Instant::now();
+    let mut shown = false;
+    let cache = default_cache_dir();
+    let weights = scene_weights(scene, cache.as_deref(), &mut |f| {
+        if !shown && start.elapsed() > Duration::from_secs(1) {
+            shown = true;
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
+    })
+    .with_context(|| format!("{file}: could not compute the skinning weights"))?;
+    bar.finish_and_clear();
+    Ok(weights)
+}
+
 /// Runs `sinew render`.
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let mut scene = match &args.scene {
-        Some(path) => Scene::load(path)?,
-        None => Scene::default_scene(),
+    let (mut scene, file) = match &args.scene {
+        Some(path) => (Scene::load(path)?, path.display().to_string()),
+        None => (Scene::default_scene(), "<embedded default>".to_owned()),
     };
     if let Some(w) = args.width {
         scene.render.width = w;
@@ -160,25 +221,41 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     check_resolution(&FieldPath::root(), scene.render.width, scene.render.height)
         .map_err(|e| anyhow::anyhow!("--{e}"))?;
+    if let Some(range) = &args.frames {
+        let range = FrameRange::parse(range)?;
+        return run_frames(args, scene, &file, range);
+    }
+    let time = match (args.frame, args.time) {
+        (Some(frame), _) => Some(scene.render.frame_time(frame)),
+        (None, Some(time)) => Some(time),
+        (None, None) => args.clip.as_ref().map(|_| 0.0),
+    };
+    if let Some(time) = time {
+        pose(&mut scene, &file, args.clip.as_deref(), time)?;
+    }
     let method = args.method(&scene)?;
+    if method == Method::Undeformed {
+        // The undeformed shape ignores the deformers: skins need no weights then.
+        scene.deformers.clear();
+    }
+    let weights = weights(&scene, &file)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("render.png"));
 
     let rows = scene.render.height;
-    let bar = ProgressBar::with_draw_target(Some(rows as u64), ProgressDrawTarget::hidden());
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left")
-            .expect("the progress template is valid")
-            .progress_chars("=> "),
+    let bar = delayed_bar(
+        rows as u64,
+        "{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left",
     );
     let start = Instant::now();
     let shown = AtomicBool::new(false);
-    let result = render_scene(&scene, method, &args.curve_options(), &[], &|done| {
+    let result = render_scene(&scene, method, &args.curve_options(), &weights, &|done| {
         // Only renders that take longer than a second show a bar.
         if start.elapsed() > Duration::from_secs(1) && !shown.swap(true, Ordering::Relaxed) {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
         bar.set_position(done as u64);
     })
-    .with_context(|| format!("could not render with method {}", method.name()))?;
+    .with_context(|| format!("{file}: could not render with method {}", method.name()))?;
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     bar.finish_and_clear();
 
@@ -187,7 +264,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         result.render.mark_failures();
     }
     let image = &result.render;
-    write_png(&args.out, image.width, image.height, &image.to_srgb8())?;
+    write_png(&out, image.width, image.height, &image.to_srgb8())?;
     if let Some(path) = &args.depth {
         write_file(path, &image.depth_pfm())?;
     }
@@ -216,11 +293,70 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     eprintln!(
         "wrote {} ({}x{}, {}, {:.0} ms)",
-        args.out.display(),
+        out.display(),
         image.width,
         image.height,
         method.name(),
         wall_ms
+    );
+    Ok(())
+}
+
+/// `--frames A..B`: one posed render per frame into the `--out` folder, weights computed once.
+fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) -> Result<()> {
+    let dir = args
+        .out
+        .as_ref()
+        .context("--frames needs --out DIR/, the folder the numbered frames go to")?;
+    let single = [
+        ("--depth", args.depth.is_some()),
+        ("--stats", args.stats.is_some()),
+        ("--heatmap", args.heatmap.is_some()),
+        ("--error-map", args.error_map.is_some()),
+    ];
+    if let Some((flag, _)) = single.iter().find(|(_, set)| *set) {
+        anyhow::bail!("{flag} writes one file and cannot be used with --frames");
+    }
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("could not create the folder {}", dir.display()))?;
+    // Check the clip before computing weights, so a typo fails at once.
+    pose(&mut scene.clone(), file, args.clip.as_deref(), 0.0)?;
+    let weights = weights(&scene, file)?;
+    let bar = ProgressBar::new(range.len());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} frames [{bar:40}] {pos}/{len}, {eta} left")
+            .expect("the progress template is valid")
+            .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    for frame in range.frames() {
+        let mut posed = scene.clone();
+        pose(
+            &mut posed,
+            file,
+            args.clip.as_deref(),
+            scene.render.frame_time(frame),
+        )?;
+        let method = args.method(&posed)?;
+        let result = render_scene(&posed, method, &args.curve_options(), &weights, &|_| {})
+            .with_context(|| {
+                format!("{file}: could not render frame {frame} with method {}", method.name())
+            })?;
+        let mut result = result;
+        if args.debug_failures {
+            result.render.mark_failures();
+        }
+        let image = &result.render;
+        let path = dir.join(frame_file_name(frame, range.last));
+        write_png(&path, image.width, image.height, &image.to_srgb8())?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    eprintln!(
+        "wrote {} frames to {} ({:.1} s)",
+        range.len(),
+        dir.display(),
+        start.elapsed().as_secs_f64()
     );
     Ok(())
 }

@@ -75,6 +75,13 @@ pub(crate) fn dispatch_and_read(
         context.queue.submit([encoder.finish()]);
         readback
     })?;
+    read_back(context, &readback)
+}
+
+/// Waits for the GPU and returns the bytes of `readback` (a `MAP_READ` buffer a submitted copy
+/// fills).
+pub(crate) fn read_back(context: &GpuContext, readback: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+    let device = &context.device;
     let (sender, receiver) = std::sync::mpsc::channel();
     readback.map_async(wgpu::MapMode::Read, .., move |result| {
         let _ = sender.send(result);

@@ -23,8 +23,10 @@ mod compute;
 mod context;
 pub mod kernels;
 mod program;
+pub mod render;
 
 pub use context::{GpuContext, GpuError};
 pub use kernels::deform::{DeformKind, GpuDeformStack, GpuDeformer};
 pub use kernels::eval::GpuEvaluator;
 pub use program::{GpuInstr, GpuProgram, ProgramHeader};
+pub use render::{GpuMethod, GpuRender, GpuRenderer};

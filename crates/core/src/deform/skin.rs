@@ -8,7 +8,7 @@ use glam::{DMat3, DQuat, DVec3, Mat3, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::{Deform, Evaluation, Support, WeightField, outer};
-use crate::rig::Clip;
+use crate::rig::{Clip, WeightSettings};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 /// A rigid transform, `p ↦ rotation · p + translation`.
@@ -51,12 +51,30 @@ pub struct Joint {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 #[serde(default)]
+#[serde(rename = "Joint")]
 struct JointFile {
     name: String,
     parent: Option<u32>,
     rest: Pose,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none", with = "implicit_some")]
     posed: Option<Pose>,
+}
+
+/// `posed: Pose(…)` in the file rather than `posed: Some(Pose(…))`; left out means `None`.
+mod implicit_some {
+    use super::Pose;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &Option<Pose>, s: S) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(pose) => pose.serialize(s),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Pose>, D::Error> {
+        Pose::deserialize(d).map(Some)
+    }
 }
 
 impl From<JointFile> for Joint {
@@ -105,6 +123,13 @@ pub struct Skin {
     pub mode: SkinMode,
     /// Animation clips that pose the joints over time (`sinew render --frame`).
     pub clips: Vec<Clip>,
+    /// How finely the skinning weights are computed (the weights are derived, never stored).
+    #[serde(skip_serializing_if = "is_default")]
+    pub weights: WeightSettings,
+}
+
+fn is_default(w: &WeightSettings) -> bool {
+    *w == WeightSettings::default()
 }
 
 impl Validate for Pose {
@@ -174,6 +199,7 @@ impl Validate for Skin {
             joint.rest.validate(&at.field("rest"))?;
             joint.posed.validate(&at.field("posed"))?;
         }
+        self.weights.validate(&path.field("weights"))?;
         let clips = path.field("clips");
         for (c, clip) in self.clips.iter().enumerate() {
             let at = clips.index(c);
@@ -206,6 +232,12 @@ impl Validate for Skin {
 }
 
 impl Skin {
+    /// Whether every joint's posed transform equals its rest transform, so the skin moves no
+    /// point (whatever its weights).
+    pub fn is_at_rest(&self) -> bool {
+        self.joints.iter().all(|j| j.posed == j.rest)
+    }
+
     /// The chain of names around a parent cycle through joint `start`, if there is one.
     fn cycle_from(&self, start: usize) -> Option<String> {
         let mut seen = vec![start];

@@ -104,7 +104,34 @@ impl GridWeights {
         max: Vec3,
         nodes: [u32; 3],
         joint_count: usize,
+        values: Vec<f32>,
+    ) -> Result<Self, GridWeightsError> {
+        Self::checked(min, max, nodes, joint_count, values, true)
+    }
+
+    /// [`new`](Self::new) from the cell size, without the rescaling: the values are kept bit for
+    /// bit (for weights read back from the cache, which were rescaled when first built).
+    pub(crate) fn new_exact(
+        min: Vec3,
+        cell: Vec3,
+        nodes: [u32; 3],
+        joint_count: usize,
+        values: Vec<f32>,
+    ) -> Result<Self, GridWeightsError> {
+        let last = nodes.map(|n| n.saturating_sub(1) as f32);
+        let max = min + cell * Vec3::from_array(last);
+        let mut grid = Self::checked(min, max, nodes, joint_count, values, false)?;
+        grid.cell = cell;
+        Ok(grid)
+    }
+
+    fn checked(
+        min: Vec3,
+        max: Vec3,
+        nodes: [u32; 3],
+        joint_count: usize,
         mut values: Vec<f32>,
+        rescale: bool,
     ) -> Result<Self, GridWeightsError> {
         if !(min.is_finite() && max.is_finite() && max.cmpgt(min).all()) {
             return Err(GridWeightsError::BadBox { min, max });
@@ -125,7 +152,9 @@ impl GridWeights {
             if !sum.is_finite() || (sum - 1.0).abs() > 1e-3 {
                 return Err(GridWeightsError::NotPartitionOfUnity { node, sum });
             }
-            row.iter_mut().for_each(|w| *w /= sum);
+            if rescale {
+                row.iter_mut().for_each(|w| *w /= sum);
+            }
         }
         let cell = (max - min) / Vec3::new(n[0] as f32 - 1.0, n[1] as f32 - 1.0, n[2] as f32 - 1.0);
         Ok(Self {
@@ -171,14 +200,59 @@ impl GridWeights {
     pub fn cell_size(&self) -> Vec3 {
         self.cell
     }
-}
 
-impl WeightField for GridWeights {
-    fn joint_count(&self) -> usize {
+    /// Largest corner of the grid box (the last node).
+    pub fn max(&self) -> Vec3 {
+        let last = self.nodes.map(|n| (n - 1) as f32);
+        self.min + self.cell * Vec3::from_array(last)
+    }
+
+    /// Nodes per axis. Node `(i, j, k)` has index `i + nx·(j + ny·k)` (x fastest) and lies at
+    /// `min + cell_size · (i, j, k)`.
+    pub fn dims(&self) -> [u32; 3] {
+        self.nodes.map(|n| n as u32)
+    }
+
+    /// How many joints each node holds a weight for.
+    pub fn joint_count(&self) -> usize {
         self.joints
     }
 
-    fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
+    /// All weights, `values[node * joint_count + joint]`, nodes in [`dims`](Self::dims) order.
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// Each node's four largest weights with their joints, renormalized to sum to one, in node
+    /// order (x fastest, see [`dims`](Self::dims)): the form the GPU samples. Slots beyond the
+    /// joint count (or holding zero weight) are joint 0 with weight 0; the used slots come in
+    /// decreasing weight, ties broken by the lower joint index.
+    pub fn top4(&self) -> Vec<([u32; 4], [f32; 4])> {
+        self.values
+            .chunks(self.joints)
+            .map(|row| {
+                let mut order: Vec<u32> = (0..row.len() as u32).collect();
+                order.sort_by(|&a, &b| row[b as usize].total_cmp(&row[a as usize]).then(a.cmp(&b)));
+                let mut joints = [0u32; 4];
+                let mut weights = [0.0f32; 4];
+                for (slot, &j) in order.iter().take(4).enumerate() {
+                    if row[j as usize] > 0.0 {
+                        joints[slot] = j;
+                        weights[slot] = row[j as usize];
+                    }
+                }
+                let sum: f32 = weights.iter().sum();
+                if sum > 0.0 {
+                    weights.iter_mut().for_each(|w| *w /= sum);
+                }
+                (joints, weights)
+            })
+            .collect()
+    }
+
+    /// Trilinear coordinates of `p`: the eight corner node indices (corner `c` has offsets
+    /// `(c & 1, c >> 1 & 1, c >> 2 & 1)`), the fractions and d(fraction)/dp per axis.
+    fn locate(&self, p: Vec3) -> ([usize; 8], [f32; 3], [f32; 3]) {
         let g = (p - self.min) / self.cell;
         let mut base = [0usize; 3];
         let mut frac = [0.0f32; 3];
@@ -197,43 +271,110 @@ impl WeightField for GridWeights {
             };
         }
         let [nx, ny, _] = self.nodes;
-        let node = |i: usize, j: usize, k: usize| {
-            (base[0] + i) + nx * ((base[1] + j) + ny * (base[2] + k))
-        };
-        let corners = [
-            node(0, 0, 0),
-            node(1, 0, 0),
-            node(0, 1, 0),
-            node(1, 1, 0),
-            node(0, 0, 1),
-            node(1, 0, 1),
-            node(0, 1, 1),
-            node(1, 1, 1),
-        ];
-        let [fx, fy, fz] = frac;
+        let corners = std::array::from_fn(|c| {
+            (base[0] + (c & 1)) + nx * ((base[1] + (c >> 1 & 1)) + ny * (base[2] + (c >> 2 & 1)))
+        });
+        (corners, frac, slope)
+    }
+}
+
+/// Trilinear interpolation of eight corner values (corner order of `GridWeights::locate`) and
+/// its gradient in grid units.
+fn trilinear(c: [f32; 8], [fx, fy, fz]: [f32; 3]) -> (f32, [f32; 3]) {
+    // Interpolate along x, then y, then z, keeping the partial derivatives.
+    let x00 = c[0] + (c[1] - c[0]) * fx;
+    let x10 = c[2] + (c[3] - c[2]) * fx;
+    let x01 = c[4] + (c[5] - c[4]) * fx;
+    let x11 = c[6] + (c[7] - c[6]) * fx;
+    let y0 = x00 + (x10 - x00) * fy;
+    let y1 = x01 + (x11 - x01) * fy;
+    let weight = y0 + (y1 - y0) * fz;
+    let dx0 = (c[1] - c[0]) + ((c[3] - c[2]) - (c[1] - c[0])) * fy;
+    let dx1 = (c[5] - c[4]) + ((c[7] - c[6]) - (c[5] - c[4])) * fy;
+    let dx = dx0 + (dx1 - dx0) * fz;
+    let dy = (x10 - x00) + ((x11 - x01) - (x10 - x00)) * fz;
+    let dz = y1 - y0;
+    (weight, [dx, dy, dz])
+}
+
+impl WeightField for GridWeights {
+    fn joint_count(&self) -> usize {
+        self.joints
+    }
+
+    fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
+        let (corners, frac, slope) = self.locate(p);
         for joint in 0..self.joints {
-            let v = |c: usize| self.values[corners[c] * self.joints + joint];
-            let c = [v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7)];
+            let c = corners.map(|n| self.values[n * self.joints + joint]);
             if c.iter().all(|&w| w == 0.0) {
                 continue;
             }
-            // Interpolate along x, then y, then z, keeping the partial derivatives.
-            let x00 = c[0] + (c[1] - c[0]) * fx;
-            let x10 = c[2] + (c[3] - c[2]) * fx;
-            let x01 = c[4] + (c[5] - c[4]) * fx;
-            let x11 = c[6] + (c[7] - c[6]) * fx;
-            let y0 = x00 + (x10 - x00) * fy;
-            let y1 = x01 + (x11 - x01) * fy;
-            let weight = y0 + (y1 - y0) * fz;
-            let dx0 = (c[1] - c[0]) + ((c[3] - c[2]) - (c[1] - c[0])) * fy;
-            let dx1 = (c[5] - c[4]) + ((c[7] - c[6]) - (c[5] - c[4])) * fy;
-            let dx = dx0 + (dx1 - dx0) * fz;
-            let dy = (x10 - x00) + ((x11 - x01) - (x10 - x00)) * fz;
-            let dz = y1 - y0;
+            let (weight, d) = trilinear(c, frac);
             sink(JointWeight {
                 joint: joint as u32,
                 weight,
-                gradient: Vec3::new(dx * slope[0], dy * slope[1], dz * slope[2]),
+                gradient: Vec3::new(d[0] * slope[0], d[1] * slope[1], d[2] * slope[2]),
+            });
+        }
+    }
+}
+
+/// A [`GridWeights`] reduced to each node's four largest weights ([`GridWeights::top4`]) and
+/// sampled the way the GPU samples it: every corner contributes its four joints, trilinearly.
+///
+/// It is the CPU reference for the GPU's weights; where a node has more than four joints with
+/// non-zero weight it differs from the full grid by the dropped weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Top4Weights {
+    grid: GridWeights,
+    top: Vec<([u32; 4], [f32; 4])>,
+}
+
+impl Top4Weights {
+    /// The top-four form of `grid` (which it keeps for the geometry).
+    pub fn new(grid: GridWeights) -> Self {
+        let top = grid.top4();
+        Self { grid, top }
+    }
+
+    /// Per node, its four joints and weights, in node order (x fastest).
+    pub fn nodes(&self) -> &[([u32; 4], [f32; 4])] {
+        &self.top
+    }
+
+    /// The full grid it was made from.
+    pub fn grid(&self) -> &GridWeights {
+        &self.grid
+    }
+}
+
+impl WeightField for Top4Weights {
+    fn joint_count(&self) -> usize {
+        self.grid.joints
+    }
+
+    fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
+        let (corners, frac, slope) = self.grid.locate(p);
+        // At most 32 distinct joints among the corners.
+        let mut joints: Vec<u32> = Vec::with_capacity(32);
+        for &n in &corners {
+            let (js, ws) = self.top[n];
+            for s in 0..4 {
+                if ws[s] > 0.0 && !joints.contains(&js[s]) {
+                    joints.push(js[s]);
+                }
+            }
+        }
+        for joint in joints {
+            let c = corners.map(|n| {
+                let (js, ws) = self.top[n];
+                (0..4).find(|&s| js[s] == joint && ws[s] > 0.0).map_or(0.0, |s| ws[s])
+            });
+            let (weight, d) = trilinear(c, frac);
+            sink(JointWeight {
+                joint,
+                weight,
+                gradient: Vec3::new(d[0] * slope[0], d[1] * slope[1], d[2] * slope[2]),
             });
         }
     }
@@ -311,5 +452,59 @@ mod tests {
             vec![1.0; 8],
         );
         assert!(matches!(flat, Err(GridWeightsError::BadBox { .. })));
+    }
+
+    #[test]
+    fn top4_keeps_the_largest_four_renormalized() {
+        // Six joints with distinct weights at every node: 0.3, 0.25, 0.2, 0.15, 0.06, 0.04.
+        let base = [0.04f32, 0.3, 0.06, 0.25, 0.2, 0.15];
+        let grid =
+            GridWeights::from_fn(Vec3::ZERO, Vec3::ONE, [2, 3, 2], 6, |_, w| w.copy_from_slice(&base))
+                .unwrap();
+        let top = grid.top4();
+        assert_eq!(top.len(), 12);
+        let (joints, weights) = top[5];
+        assert_eq!(joints, [1, 3, 4, 5]);
+        let kept = 0.3 + 0.25 + 0.2 + 0.15;
+        for (w, want) in weights.iter().zip([0.3, 0.25, 0.2, 0.15]) {
+            assert!((w - want / kept).abs() < 1e-6, "{weights:?}");
+        }
+        // Sampled, the top-four field is a partition of unity without the two smallest joints.
+        let field = Top4Weights::new(grid);
+        let w = collect(&field, Vec3::new(0.3, 0.7, 0.2));
+        let sum: f32 = w.iter().map(|w| w.weight).sum();
+        assert!((sum - 1.0).abs() < 1e-6);
+        assert!(w.iter().all(|w| [1, 3, 4, 5].contains(&w.joint)));
+    }
+
+    #[test]
+    fn top4_of_few_joints_samples_like_the_full_grid() {
+        let ramp = |p: Vec3| (0.3 + 0.4 * p.x * p.y).clamp(0.0, 1.0);
+        let grid = GridWeights::from_fn(Vec3::splat(-1.0), Vec3::ONE, [4, 5, 3], 3, |p, w| {
+            w[0] = ramp(p);
+            w[1] = 0.0;
+            w[2] = 1.0 - ramp(p);
+        })
+        .unwrap();
+        // Unused slots are joint 0 with weight 0.
+        assert_eq!(grid.top4()[0].0[2..], [0, 0]);
+        assert_eq!(grid.top4()[0].1[2..], [0.0, 0.0]);
+        let top = Top4Weights::new(grid.clone());
+        let mut rng = Rng::new(5);
+        for _ in 0..200 {
+            let p = rng.cube(1.2);
+            let mut full = collect(&grid, p);
+            let mut four = collect(&top, p);
+            full.sort_by_key(|w| w.joint);
+            four.sort_by_key(|w| w.joint);
+            assert_eq!(full.len(), four.len());
+            for (a, b) in full.iter().zip(&four) {
+                assert_eq!(a.joint, b.joint);
+                assert!((a.weight - b.weight).abs() < 1e-6);
+                assert!((a.gradient - b.gradient).length() < 1e-5);
+            }
+        }
+        assert_eq!(grid.dims(), [4, 5, 3]);
+        assert!((grid.max() - Vec3::ONE).length() < 1e-6);
     }
 }

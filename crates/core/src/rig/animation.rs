@@ -192,3 +192,6 @@ impl Skin {
         out
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -28,15 +28,30 @@
 //! energy gradient) has the wrong sign, and repeat until neither happens. Nothing is clamped
 //! after an unconstrained solve. Finally each node's weights are divided by their sum.
 //!
+//! [`scene_weights`] gives a scene's skins their weights through an on-disk cache keyed by
+//! [`weights_key`]; [`pose_scene`] poses a scene's skins from their clips.
+//!
 //! [`GridWeights`]: crate::deform::GridWeights
 
 mod animation;
 mod bbw;
+mod cache;
+mod error;
+mod key;
+mod pose;
+mod scene_weights;
+mod settings;
 
 pub use animation::{Clip, Interpolation, MAX_TRACK_KEYS, Track};
 pub use bbw::{
     BbwError, BbwReport, BbwSettings, BbwSolution, bounded_biharmonic_weights, solve_bbw,
 };
+pub use cache::{cache_path, default_cache_dir};
+pub use error::RigError;
+pub use key::{WEIGHTS_FORMAT_VERSION, weights_key};
+pub use pose::pose_scene;
+pub use scene_weights::{SkinWeights, WeightsSource, scene_weights, skin_weights};
+pub use settings::{MAX_WEIGHT_RESOLUTION, MIN_WEIGHT_RESOLUTION, WeightSettings};
 
 #[cfg(test)]
 mod tests;

@@ -7,7 +7,10 @@ mod file;
 mod settings;
 
 pub use file::SceneError;
-pub use settings::{Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION, RenderSettings, check_resolution};
+pub use settings::{
+    DEFAULT_FRAME_RATE, Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION, RenderSettings,
+    check_resolution,
+};
 
 use crate::brush::{Brush, Shape};
 use crate::camera::Camera;

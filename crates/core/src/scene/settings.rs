@@ -62,6 +62,19 @@ pub struct RenderSettings {
     pub hit_threshold: f32,
     /// Rays stop at this distance from the eye.
     pub max_distance: f32,
+    /// Frames per second of animation: `sinew render --frame N` poses the scene at time
+    /// `N / frame_rate` seconds.
+    pub frame_rate: f32,
+}
+
+/// The frame rate of scenes that do not set one.
+pub const DEFAULT_FRAME_RATE: f32 = 24.0;
+
+impl RenderSettings {
+    /// The animation time, in seconds, of frame `frame`.
+    pub fn frame_time(&self, frame: u32) -> f32 {
+        (f64::from(frame) / f64::from(self.frame_rate)) as f32
+    }
 }
 
 impl Default for RenderSettings {
@@ -72,6 +85,7 @@ impl Default for RenderSettings {
             max_iterations: 256,
             hit_threshold: 0.5,
             max_distance: 100.0,
+            frame_rate: DEFAULT_FRAME_RATE,
         }
     }
 }
@@ -122,6 +136,7 @@ impl Validate for RenderSettings {
         }
         path.field("hit_threshold").positive(self.hit_threshold)?;
         path.field("max_distance").positive(self.max_distance)?;
+        path.field("frame_rate").positive(self.frame_rate)?;
         Ok(())
     }
 }

@@ -160,26 +160,8 @@ pub fn render_scene(
                 Method::Nlst(settings) => CurveMethod::Nlst(settings),
                 _ => unreachable!("matched above"),
             };
-            let mut hull = build_hull(&program, &curve.hull)?;
-            let reach = edit_blend_reach(scene);
-            if reach > 0.0 {
-                // Outside a hull at offset δ + reach, S > 1.25·k for every smoothly unioned
-                // edit, so no blend of an edit with the shape reaches past it: there the edits
-                // alone give the surface (see `nlst::render_curved`).
-                hull = extract_isosurface(&program, curve.hull.resolution, hull.offset + reach)?;
-            }
-            hull.deform(&stack);
-            out.triangles_before_subdivision = hull.triangle_count() as u64;
-            if curve.subdivision_px > 0.0 && curve.subdivision_levels > 0 {
-                let criterion = SubdivisionCriterion::for_camera(
-                    &scene.camera,
-                    scene.render.width,
-                    scene.render.height,
-                    curve.subdivision_px,
-                    curve.subdivision_levels,
-                );
-                hull = subdivide(&hull, &stack, &criterion).0;
-            }
+            let (hull, before) = curved_hull(scene, &program, &stack, curve)?;
+            out.triangles_before_subdivision = before;
             let (render, stats) =
                 render_curved(&job, edits.as_ref(), &stack, &hull, curve_method, progress);
             out.render = render;
@@ -220,6 +202,39 @@ pub fn render_scene(
         }
     }
     Ok(out)
+}
+
+/// The deformed hull the curved-ray methods start from, and its triangle count before
+/// subdivision: the hull of `program` (grown by the deformed-space edits' blend reach), deformed by
+/// `stack`, then subdivided where its linearization error exceeds `curve.subdivision_px` pixels.
+/// The GPU renderer rasterizes the same hull.
+pub fn curved_hull(
+    scene: &Scene,
+    program: &crate::ir::Program,
+    stack: &DeformerStack,
+    curve: &CurveOptions,
+) -> Result<(crate::hull::HullMesh, u64), HullError> {
+    let mut hull = build_hull(program, &curve.hull)?;
+    let reach = edit_blend_reach(scene);
+    if reach > 0.0 {
+        // Outside a hull at offset δ + reach, S > 1.25·k for every smoothly unioned edit, so no
+        // blend of an edit with the shape reaches past it: there the edits alone give the
+        // surface (see `nlst::render_curved`).
+        hull = extract_isosurface(program, curve.hull.resolution, hull.offset + reach)?;
+    }
+    hull.deform(stack);
+    let before = hull.triangle_count() as u64;
+    if curve.subdivision_px > 0.0 && curve.subdivision_levels > 0 {
+        let criterion = SubdivisionCriterion::for_camera(
+            &scene.camera,
+            scene.render.width,
+            scene.render.height,
+            curve.subdivision_px,
+            curve.subdivision_levels,
+        );
+        hull = subdivide(&hull, stack, &criterion).0;
+    }
+    Ok((hull, before))
 }
 
 /// How far beyond the shape's surface a smooth union with a deformed-space edit can move the

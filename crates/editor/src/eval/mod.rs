@@ -9,8 +9,10 @@
 mod charts;
 mod grids;
 mod sweep;
+mod weights;
 
-pub use sweep::{Error as Accuracy, compare as accuracy_against, weights_for};
+pub use sweep::{Error as Accuracy, compare as accuracy_against};
+pub use weights::weights_for;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -156,7 +158,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let mut grid_renders: Vec<(String, MethodRender)> = Vec::new();
     let mut grid_input = None;
     for (name, scene) in &scenes {
-        let weights = sweep::weights_for(name);
+        let weights = weights::weights_for_scene(scene)
+            .with_context(|| format!("{name}: no skinning weights"))?;
         let diagonal = scene.compile()?.bounds.size().length() as f64;
         let timed = |v: &sweep::Variant| -> Result<(MethodRender, f64)> {
             let start = Instant::now();

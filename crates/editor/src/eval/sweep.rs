@@ -1,14 +1,11 @@
 //! What `sinew eval` sweeps (methods × settings), how it loads the benchmark scenes, and how a
 //! render is scored against the ground truth.
 
-use glam::Vec3;
 use serde::Serialize;
-use sinew_core::deform::{GridWeights, SharedWeights};
 use sinew_core::hull::HullSettings;
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
 use sinew_core::trace::nlst::NlstSettings;
-use std::sync::Arc;
 
 /// The accuracy bar of the NLST issue: hit/miss disagreement on at most this fraction of pixels…
 pub const BAR_MISMATCH: f64 = 0.005;
@@ -155,35 +152,6 @@ pub fn variants(quick: bool) -> Vec<Variant> {
         ));
     }
     out
-}
-
-/// Skinning weights for the arm: the elbow joint's weight rises smoothly from 0 to 1 across the
-/// elbow (x from 0.6 to 1.6); derived data, as the scene file holds none (the rigging issue
-/// computes bounded biharmonic weights). The accuracy tests use it too, through [`weights_for`].
-fn arm_weights() -> Vec<SharedWeights> {
-    let grid = GridWeights::from_fn(
-        Vec3::new(-0.6, -0.6, -0.6),
-        Vec3::new(3.2, 0.6, 0.6),
-        [39, 13, 13],
-        2,
-        |p, w| {
-            let s = ((p.x - 0.6) / 1.0).clamp(0.0, 1.0);
-            let elbow = s * s * (3.0 - 2.0 * s);
-            w[0] = 1.0 - elbow;
-            w[1] = elbow;
-        },
-    )
-    .expect("the arm's weight grid is valid");
-    vec![Arc::new(grid)]
-}
-
-/// The skin weight fields a benchmark scene needs, by its name.
-pub fn weights_for(name: &str) -> Vec<SharedWeights> {
-    if name == "arm-skin" {
-        arm_weights()
-    } else {
-        Vec::new()
-    }
 }
 
 /// Prepares a scene for the evaluation: `size`² pixels, the accuracy tests' hit threshold (0.005

@@ -1,11 +1,14 @@
 //! WGSL kernels, one folder each, and the prelude they share.
 //!
-//! Every kernel source is assembled as [`prelude`] followed by the kernel's own `.wgsl` file. The
-//! prelude is generated from [`Op::ALL`] and [`MAX_STACK_DEPTH`], so the WGSL never restates the
+//! Every kernel source is assembled as [`prelude`] followed by the libraries it uses (the
+//! interpreter [`SDF_WGSL`], the deformer stack [`deform::DEFORM_LIB_WGSL`]) and the kernel's own
+//! `.wgsl` file with its bindings and entry point. The prelude is generated from [`Op::ALL`] and [`MAX_STACK_DEPTH`], so the WGSL never restates the
 //! opcode table.
 
 pub mod deform;
 pub mod eval;
+#[cfg(test)]
+pub(crate) mod testing;
 
 use sinew_core::ir::{MAX_STACK_DEPTH, Op};
 use std::fmt::Write as _;
@@ -21,11 +24,16 @@ pub fn prelude() -> String {
     out
 }
 
-/// A kernel's full source: the [`prelude`], then `body`.
-pub fn assemble(body: &str) -> String {
+/// The program interpreter (`eval_program`), shared by every kernel that evaluates S.
+pub const SDF_WGSL: &str = include_str!("sdf.wgsl");
+
+/// A kernel's full source: the [`prelude`], then each of `parts` in order.
+pub fn assemble(parts: &[&str]) -> String {
     let mut out = prelude();
-    out.push('\n');
-    out.push_str(body);
+    for part in parts {
+        out.push('\n');
+        out.push_str(part);
+    }
     out
 }
 

@@ -26,7 +26,7 @@ fn arm(mode: SkinMode) -> Skin {
             joint("wrist", Some(1), 1.0),
         ],
         mode,
-        clips: Vec::new(),
+        ..Skin::default()
     }
 }
 

@@ -130,6 +130,7 @@ fn random_deformer(rng: &mut Rng) -> Deformer {
                 joints,
                 mode,
                 clips: Vec::new(),
+                ..Skin::default()
             })
         }
     }

@@ -45,6 +45,7 @@ fn job(program: &Program) -> RenderJob<'_> {
             // (≈ threshold · pixel angle · t) stays well below the depth tolerance.
             hit_threshold: 0.005,
             max_distance: 100.0,
+            ..RenderSettings::default()
         },
     }
 }
@@ -191,6 +192,7 @@ fn edits_after_deformation_match_one_compiled_list_under_identity() {
         max_iterations: 512,
         hit_threshold: 0.05,
         max_distance: 20.0,
+        ..RenderSettings::default()
     };
     let edited = Scene {
         version: 1,

@@ -26,7 +26,10 @@ use sinew_core::deform::{
 use std::fmt::Write as _;
 use wgpu::util::DeviceExt;
 
-/// The kernel body, without the generated prelude.
+/// The deformer kinds' WGSL and `stack_eval`, shared by every kernel that deforms points.
+pub const DEFORM_LIB_WGSL: &str = include_str!("deform_lib.wgsl");
+
+/// The deform kernel's entry point and bindings, without the library and prelude.
 pub const DEFORM_WGSL: &str = include_str!("deform.wgsl");
 
 /// Invocations per workgroup; keep in sync with `@workgroup_size` in `deform.wgsl`.
@@ -98,11 +101,13 @@ pub fn prelude() -> String {
     out
 }
 
-/// The assembled kernel source: the kind prelude followed by `deform.wgsl`.
+/// The assembled kernel source: the kind prelude, `deform_lib.wgsl`, `deform.wgsl`.
 pub fn source() -> String {
     let mut out = prelude();
-    out.push('\n');
-    out.push_str(DEFORM_WGSL);
+    for part in [DEFORM_LIB_WGSL, DEFORM_WGSL] {
+        out.push('\n');
+        out.push_str(part);
+    }
     out
 }
 

@@ -2,10 +2,11 @@
 //! structs the Rust side uploads, and the encoding lays parameters out as `deform.wgsl` reads
 //! them. Parity with the CPU runs on a device in `tests/deform_parity.rs`.
 
-use super::{DEFORM_WGSL, DeformEncoding, DeformKind, DeformParams, GpuLayer, prelude, source};
+use super::{DEFORM_LIB_WGSL, DeformEncoding, DeformKind, DeformParams, GpuLayer, prelude, source};
 use crate::kernels::validate_wgsl;
 use glam::Vec3;
 use sinew_core::deform::{Deformer, Ffd, Skin, Twist};
+use crate::kernels::testing::{RustLayout, assert_layouts_match, has_identifier};
 use std::mem::{offset_of, size_of};
 
 #[test]
@@ -31,55 +32,21 @@ fn prelude_defines_every_kind_once_with_distinct_values() {
     }
 }
 
-/// Whether `word` occurs in `text` as a whole identifier.
-fn has_identifier(text: &str, word: &str) -> bool {
-    let is_ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
-    text.match_indices(word).any(|(at, _)| {
-        let before = text[..at].chars().next_back();
-        let after = text[at + word.len()..].chars().next();
-        !before.is_some_and(is_ident) && !after.is_some_and(is_ident)
-    })
-}
-
 #[test]
 fn kernel_body_handles_every_kind() {
     let missing: Vec<String> = DeformKind::ALL
         .iter()
         .map(|(name, _)| format!("DEFORM_{name}"))
-        .filter(|tag| !has_identifier(DEFORM_WGSL, tag))
+        .filter(|tag| !has_identifier(DEFORM_LIB_WGSL, tag))
         .collect();
-    assert!(missing.is_empty(), "deform.wgsl never names {missing:?}");
-    assert!(!has_identifier(DEFORM_WGSL, "DEFORM_TWISTS"));
+    assert!(missing.is_empty(), "deform_lib.wgsl never names {missing:?}");
+    assert!(!has_identifier(DEFORM_LIB_WGSL, "DEFORM_TWISTS"));
 }
-
-/// Size and member offsets of the WGSL struct `name`, by naga's layouter.
-fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
-    let mut layouter = naga::proc::Layouter::default();
-    layouter
-        .update(module.to_ctx())
-        .expect("naga lays out the module");
-    let (handle, ty) = module
-        .types
-        .iter()
-        .find(|(_, ty)| ty.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("deform.wgsl declares no struct {name}"));
-    let naga::TypeInner::Struct { members, .. } = &ty.inner else {
-        panic!("{name} is not a struct");
-    };
-    let members = members
-        .iter()
-        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-        .collect();
-    (layouter[handle].size, members)
-}
-
-/// A Rust struct's WGSL name, size and member offsets.
-type RustLayout = (&'static str, usize, Vec<(&'static str, usize)>);
 
 #[test]
 fn rust_structs_match_the_wgsl_layout() {
     let module = validate_wgsl(&source()).expect("kernel validates");
-    let cases: [RustLayout; 2] = [
+    let cases: Vec<RustLayout> = vec![
         (
             "Layer",
             size_of::<GpuLayer>(),
@@ -99,15 +66,7 @@ fn rust_structs_match_the_wgsl_layout() {
             ],
         ),
     ];
-    for (name, rust_size, rust_members) in cases {
-        let (wgsl_size, wgsl_members) = wgsl_layout(&module, name);
-        assert_eq!(wgsl_size as usize, rust_size, "size of {name}");
-        let rust_members: Vec<(String, u32)> = rust_members
-            .into_iter()
-            .map(|(n, o)| (n.to_string(), o as u32))
-            .collect();
-        assert_eq!(wgsl_members, rust_members, "members of {name}");
-    }
+    assert_layouts_match(&module, cases);
 }
 
 #[test]

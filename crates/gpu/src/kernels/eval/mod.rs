@@ -17,15 +17,15 @@ use crate::program::GpuProgram;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-/// The kernel body, without the generated prelude.
+/// The kernel's entry point and bindings; the interpreter itself is [`super::SDF_WGSL`].
 pub const EVAL_WGSL: &str = include_str!("eval.wgsl");
 
 /// Invocations per workgroup; keep in sync with `@workgroup_size` in `eval.wgsl`.
 const WORKGROUP_SIZE: u32 = 64;
 
-/// The assembled kernel source: the opcode prelude followed by `eval.wgsl`.
+/// The assembled kernel source: the opcode prelude, the interpreter (`sdf.wgsl`), `eval.wgsl`.
 pub fn source() -> String {
-    super::assemble(EVAL_WGSL)
+    super::assemble(&[super::SDF_WGSL, EVAL_WGSL])
 }
 
 /// Per-dispatch parameters. Keep in sync with `struct EvalParams` in `eval.wgsl` (checked by a

@@ -1,10 +1,12 @@
 //! Checks that need no GPU: the assembled kernel validates, names every opcode, and declares the
 //! structs the Rust side uploads. Parity with the CPU runs on a device in `tests/eval_parity.rs`.
 
-use super::{EVAL_WGSL, EvalParams, source};
+use super::{EvalParams, source};
+use crate::kernels::SDF_WGSL;
 use crate::kernels::{prelude, validate_wgsl};
 use crate::program::{GpuInstr, ProgramHeader};
 use sinew_core::ir::{MAX_STACK_DEPTH, Op};
+use crate::kernels::testing::{RustLayout, assert_layouts_match, has_identifier};
 use std::mem::{offset_of, size_of};
 
 #[test]
@@ -24,55 +26,21 @@ fn prelude_defines_every_opcode_and_the_stack_size() {
     assert!(prelude.contains(&format!("const MAX_STACK: u32 = {MAX_STACK_DEPTH}u;")));
 }
 
-/// Whether `word` occurs in `text` as a whole identifier.
-fn has_identifier(text: &str, word: &str) -> bool {
-    let is_ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
-    text.match_indices(word).any(|(at, _)| {
-        let before = text[..at].chars().next_back();
-        let after = text[at + word.len()..].chars().next();
-        !before.is_some_and(is_ident) && !after.is_some_and(is_ident)
-    })
-}
-
 #[test]
 fn kernel_body_interprets_every_opcode() {
     let missing: Vec<String> = Op::ALL
         .iter()
         .map(|(name, _)| format!("OP_{name}"))
-        .filter(|op| !has_identifier(EVAL_WGSL, op))
+        .filter(|op| !has_identifier(SDF_WGSL, op))
         .collect();
-    assert!(missing.is_empty(), "eval.wgsl never names {missing:?}");
-    assert!(!has_identifier(EVAL_WGSL, "OP_BOXES") && has_identifier("a OP_BOX;", "OP_BOX"));
+    assert!(missing.is_empty(), "sdf.wgsl never names {missing:?}");
+    assert!(!has_identifier(SDF_WGSL, "OP_BOXES") && has_identifier("a OP_BOX;", "OP_BOX"));
 }
-
-/// Size and member offsets of the WGSL struct `name`, by naga's layouter.
-fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
-    let mut layouter = naga::proc::Layouter::default();
-    layouter
-        .update(module.to_ctx())
-        .expect("naga lays out the module");
-    let (handle, ty) = module
-        .types
-        .iter()
-        .find(|(_, ty)| ty.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("eval.wgsl declares no struct {name}"));
-    let naga::TypeInner::Struct { members, .. } = &ty.inner else {
-        panic!("{name} is not a struct");
-    };
-    let members = members
-        .iter()
-        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-        .collect();
-    (layouter[handle].size, members)
-}
-
-/// A Rust struct's WGSL name, size and member offsets.
-type RustLayout = (&'static str, usize, Vec<(&'static str, usize)>);
 
 #[test]
 fn rust_structs_match_the_wgsl_layout() {
     let module = validate_wgsl(&source()).expect("kernel validates");
-    let cases: [RustLayout; 3] = [
+    let cases: Vec<RustLayout> = vec![
         (
             "Instr",
             size_of::<GpuInstr>(),
@@ -102,13 +70,5 @@ fn rust_structs_match_the_wgsl_layout() {
             ],
         ),
     ];
-    for (name, rust_size, rust_members) in cases {
-        let (wgsl_size, wgsl_members) = wgsl_layout(&module, name);
-        assert_eq!(wgsl_size as usize, rust_size, "size of {name}");
-        let rust_members: Vec<(String, u32)> = rust_members
-            .into_iter()
-            .map(|(n, o)| (n.to_string(), o as u32))
-            .collect();
-        assert_eq!(wgsl_members, rust_members, "members of {name}");
-    }
+    assert_layouts_match(&module, cases);
 }

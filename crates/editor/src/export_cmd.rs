@@ -1,0 +1,112 @@
+//! `sinew export-mesh`: pose a scene, polygonise it and write a `.glb` (the posed surface, or the
+//! rest surface skinned and animated).
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sinew_core::deform::{Deformer, SharedWeights};
+use sinew_core::gltf::{ExportOptions, MAX_EXPORT_VERTICES, export_scene, save_glb};
+use sinew_core::rig::{default_cache_dir, pose_scene, scene_weights};
+use sinew_core::scene::Scene;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Arguments of `sinew export-mesh`.
+#[derive(clap::Args)]
+pub struct ExportArgs {
+    /// Scene file (RON).
+    scene: PathBuf,
+    /// Where to write the mesh (binary glTF, `.glb`).
+    #[arg(long)]
+    out: PathBuf,
+    /// Grid cells along the longest axis of the shape's bounds for the isosurface.
+    #[arg(long, default_value_t = ExportOptions::default().resolution)]
+    resolution: u32,
+    /// Pose the scene at frame N of its animation: time N / the scene's render.frame_rate.
+    #[arg(long, conflicts_with = "time")]
+    frame: Option<u32>,
+    /// Pose the scene at T seconds of its animation.
+    #[arg(long, allow_negative_numbers = true)]
+    time: Option<f32>,
+    /// The animation clip to pose from (default: each skin's first clip).
+    #[arg(long)]
+    clip: Option<String>,
+    /// Write the rest surface with skin weights, the skeleton (placed in the pose) and every clip
+    /// as an animation, instead of the posed surface.
+    #[arg(long)]
+    skinned: bool,
+}
+
+/// Runs `sinew export-mesh`.
+pub fn run(args: &ExportArgs) -> Result<()> {
+    let mut scene = Scene::load(&args.scene)?;
+    let file = args.scene.display().to_string();
+    let time = match (args.frame, args.time) {
+        (Some(frame), _) => Some(scene.render.frame_time(frame)),
+        (None, Some(time)) => Some(time),
+        (None, None) => args.clip.as_ref().map(|_| 0.0),
+    };
+    if let Some(time) = time {
+        pose_scene(&mut scene, args.clip.as_deref(), time)
+            .with_context(|| format!("{file}: could not pose the scene"))?;
+    }
+    let weights = weights(&scene, &file)?;
+    let options = ExportOptions {
+        resolution: args.resolution,
+        skinned: args.skinned,
+        max_vertices: MAX_EXPORT_VERTICES,
+    };
+    let start = Instant::now();
+    let exported = export_scene(&scene, &weights, &options)
+        .with_context(|| format!("{file}: could not export the mesh"))?;
+    save_glb(&args.out, &exported.bytes)?;
+    let mut what = format!(
+        "{} vertices, {} triangles",
+        exported.vertices, exported.triangles
+    );
+    if args.skinned {
+        what += &format!(
+            ", {} joints, {} animations",
+            exported.joints, exported.animations
+        );
+    }
+    eprintln!(
+        "wrote {} ({what}, {} bytes, {:.0} ms)",
+        args.out.display(),
+        exported.bytes.len(),
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    Ok(())
+}
+
+/// The weight fields of the scene's skins, from the cache or computed (with a progress bar when
+/// that takes over a second).
+fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
+    if !scene
+        .deformers
+        .iter()
+        .any(|d| matches!(d, Deformer::Skin(_)))
+    {
+        return Ok(Vec::new());
+    }
+    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} skinning weights [{bar:40}] {percent} %, {eta} left",
+        )
+        .expect("the progress template is valid")
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let mut shown = false;
+    let cache = default_cache_dir();
+    let weights = scene_weights(scene, cache.as_deref(), &mut |f| {
+        if !shown && start.elapsed() > Duration::from_secs(1) {
+            shown = true;
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
+    })
+    .with_context(|| format!("{file}: could not compute the skinning weights"))?;
+    bar.finish_and_clear();
+    Ok(weights)
+}

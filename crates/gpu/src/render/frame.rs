@@ -1,0 +1,235 @@
+//! The per-frame uniform of the NLST pass and the per-pixel record it writes, in the layouts the
+//! WGSL declares (`struct Frame`, `struct Pixel` in `nlst.wgsl`; checked by a layout test).
+//!
+//! Every number the kernel needs is derived here from the same scene data the CPU renderer reads
+//! (`Camera::rays`, `RenderSettings`, `Light`, the programs' bounds and Lipschitz bounds), with the
+//! same formulas, so both sides start from the same f32 values.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use sinew_core::image::Termination;
+use sinew_core::ir::Program;
+use sinew_core::scene::Scene;
+use sinew_core::trace::nlst::NlstSettings;
+
+use super::programs::PackedPrograms;
+
+/// What the NLST pass traces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GpuMethod {
+    /// Plain sphere tracing of S from its bounds (deformers and edits ignored).
+    Undeformed,
+    /// Non-linear sphere tracing from the hull (`nlst`, or `nlst-plus` with drift correction).
+    Nlst(NlstSettings),
+    /// One Euler step per evaluation of S, scaled by `step_scale` (`naive` at 1, `small-step`).
+    Naive {
+        /// Fraction of the safe step taken.
+        step_scale: f32,
+    },
+}
+
+impl GpuMethod {
+    /// The `METHOD_*` tag the kernel switches on.
+    fn tag(self) -> u32 {
+        match self {
+            GpuMethod::Nlst(_) => 0,
+            GpuMethod::Naive { .. } => 1,
+            GpuMethod::Undeformed => 2,
+        }
+    }
+
+    /// Whether the method starts from the hull (and so needs the raster pass).
+    pub fn uses_hull(self) -> bool {
+        !matches!(self, GpuMethod::Undeformed)
+    }
+}
+
+/// The NLST pass's uniform. Keep in sync with `struct Frame` in `nlst.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct Frame {
+    /// xyz: the eye.
+    pub eye: [f32; 4],
+    /// xyz: unit forward; w: tan(fov_y / 2).
+    pub forward: [f32; 4],
+    /// xyz: unit right; w: aspect.
+    pub right: [f32; 4],
+    /// xyz: unit up; w: the pixel angle.
+    pub up: [f32; 4],
+    /// Width, height, iteration budget, hull layers per kind.
+    pub size: [u32; 4],
+    /// Lipschitz bound of S, hit distance per unit t, max distance, scene size.
+    pub trace: [f32; 4],
+    /// RK tolerance, scaled Euler threshold, naive step scale, shading Lipschitz bound.
+    pub integrator: [f32; 4],
+    /// Most RK sub-steps, Newton start, drift correction, method tag.
+    pub flags: [u32; 4],
+    /// Instruction ranges of S and of the edits.
+    pub programs: [u32; 4],
+    /// Deformer layers, ambient occlusion, unused, unused.
+    pub deform: [u32; 4],
+    /// Lipschitz bound of the edits, the gap tracer's Lipschitz bound, unused, unused.
+    pub edits: [f32; 4],
+    /// Smallest corner of the edits' bounds.
+    pub edit_min: [f32; 4],
+    /// Largest corner of the edits' bounds.
+    pub edit_max: [f32; 4],
+    /// Smallest corner of S's bounds.
+    pub bounds_min: [f32; 4],
+    /// Largest corner of S's bounds.
+    pub bounds_max: [f32; 4],
+    /// xyz: direction to the light; w: intensity.
+    pub light_dir: [f32; 4],
+    /// xyz: light colour; w: shadow hardness.
+    pub light_color: [f32; 4],
+    /// xyz: sky colour.
+    pub sky: [f32; 4],
+    /// xyz: background at the horizon.
+    pub horizon: [f32; 4],
+    /// xyz: background at the zenith.
+    pub zenith: [f32; 4],
+}
+
+/// One pixel as the NLST pass writes it. Keep in sync with `struct Pixel` in `nlst.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct Pixel {
+    /// rgb: linear colour; w: depth (negative where nothing was hit).
+    pub color: [f32; 4],
+    /// Primary S evaluations, shading S evaluations, termination index, deformer evaluations.
+    pub counts: [u32; 4],
+}
+
+fn v4(v: Vec3, w: f32) -> [f32; 4] {
+    [v.x, v.y, v.z, w]
+}
+
+/// The scene-size constant shading scales with, as the CPU renderers choose it.
+pub(crate) fn scene_size(program: &Program) -> f32 {
+    if program.bounds.is_finite() {
+        program.bounds.size().length()
+    } else {
+        10.0
+    }
+}
+
+impl Frame {
+    /// The uniform for rendering `scene` (compiled into `programs`) with `method`, `deformers`
+    /// layers and `hull_layers` hull layers per kind.
+    pub fn new(
+        scene: &Scene,
+        programs: &PackedPrograms,
+        method: GpuMethod,
+        deformers: u32,
+        hull_layers: u32,
+    ) -> Self {
+        let settings = &scene.render;
+        let (w, h) = (settings.width, settings.height);
+        let rays = scene.camera.rays(w, h);
+        let camera = &scene.camera;
+        let forward = (camera.target - camera.eye).normalize();
+        let right = forward.cross(camera.up).normalize();
+        let up = right.cross(forward);
+        let tan_half = (camera.fov_y.to_radians() * 0.5).tan();
+        let base = &programs.base;
+        let size = scene_size(base);
+        let edits = programs.edits.as_ref();
+        let nlst = match method {
+            GpuMethod::Nlst(s) => s,
+            _ => NlstSettings::default(),
+        };
+        let step_scale = match method {
+            GpuMethod::Naive { step_scale } => step_scale,
+            _ => 1.0,
+        };
+        let (shade_lipschitz, gap_lipschitz) = match method {
+            GpuMethod::Undeformed => (base.lipschitz, 1.0),
+            _ => (
+                base.lipschitz.max(edits.map_or(0.0, |p| p.lipschitz)),
+                edits.map_or(1.0, |p| p.lipschitz.max(1e-6)),
+            ),
+        };
+        let (edit_min, edit_max) = match edits {
+            Some(p) => (p.bounds.min, p.bounds.max),
+            None => (Vec3::ONE, Vec3::ZERO),
+        };
+        let light = &scene.light;
+        Self {
+            eye: v4(camera.eye, 0.0),
+            forward: v4(forward, tan_half),
+            right: v4(right, w as f32 / h as f32),
+            up: v4(up, rays.pixel_angle()),
+            size: [w, h, settings.max_iterations, hull_layers],
+            trace: [
+                base.lipschitz,
+                settings.hit_threshold * rays.pixel_angle(),
+                settings.max_distance,
+                size,
+            ],
+            integrator: [
+                nlst.rk_tolerance,
+                nlst.euler_below * base.bounds.size().length(),
+                step_scale,
+                shade_lipschitz,
+            ],
+            flags: [
+                nlst.max_substeps,
+                u32::from(!matches!(method, GpuMethod::Nlst(_)) || nlst.newton_start),
+                u32::from(matches!(method, GpuMethod::Nlst(_)) && nlst.drift_correction),
+                method.tag(),
+            ],
+            programs: [
+                programs.base_range.start,
+                programs.base_range.end,
+                programs.edits_range.start,
+                programs.edits_range.end,
+            ],
+            deform: [deformers, u32::from(light.ambient_occlusion), 0, 0],
+            edits: [edits.map_or(0.0, |p| p.lipschitz), gap_lipschitz, 0.0, 0.0],
+            edit_min: v4(edit_min, 0.0),
+            edit_max: v4(edit_max, 0.0),
+            bounds_min: v4(base.bounds.min, 0.0),
+            bounds_max: v4(base.bounds.max, 0.0),
+            light_dir: v4(light.direction, light.intensity),
+            light_color: v4(light.color, light.shadow_hardness),
+            sky: v4(light.sky_color, 0.0),
+            horizon: v4(light.background_horizon, 0.0),
+            zenith: v4(light.background_zenith, 0.0),
+        }
+    }
+}
+
+/// The WGSL constants for the termination reasons, `const TERM_<NAME>: u32 = <index>u;`, indices
+/// into [`Termination::ALL`] (generated, so the kernel never restates the table).
+pub fn termination_prelude() -> String {
+    let mut out = String::from("// Generated from Termination::ALL; do not edit.\n");
+    for (index, termination) in Termination::ALL.iter().enumerate() {
+        out.push_str(&format!(
+            "const TERM_{}: u32 = {index}u;\n",
+            termination_name(*termination)
+        ));
+    }
+    out
+}
+
+/// The WGSL name of a termination reason.
+pub fn termination_name(termination: Termination) -> &'static str {
+    match termination {
+        Termination::Hit => "HIT",
+        Termination::Miss => "MISS",
+        Termination::MaxIterations => "MAX_ITERATIONS",
+        Termination::FoldOver => "FOLD_OVER",
+        Termination::NewtonFailure => "NEWTON_FAILURE",
+    }
+}
+
+/// What the trace pass hands the shading pass per pixel. Keep in sync with `struct Hit` in
+/// `nlst.wgsl`; it is as large as a [`Pixel`], so both buffers have the same size.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct Hit {
+    /// xyz: the undeformed hit point; w: t (negative where nothing was hit).
+    pub point: [f32; 4],
+    /// Termination index, S evaluations, deformer evaluations, unused.
+    pub state: [u32; 4],
+}

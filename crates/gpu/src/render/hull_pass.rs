@@ -1,0 +1,348 @@
+//! The hull pass: draws the deformed hull into a layer texture, entries and exits peeled
+//! [`HULL_LAYERS`] deep (see `raster.wgsl`).
+
+use crate::compute::buffer_with;
+use crate::context::{GpuContext, GpuError};
+use bytemuck::{Pod, Zeroable};
+use glam::{Vec3, Vec4};
+use sinew_core::camera::Camera;
+use sinew_core::hull::HullMesh;
+
+/// Entry/exit crossings kept per pixel: the first `HULL_LAYERS` entries and exits, so the first
+/// `HULL_LAYERS` intervals of every ray are traced (the CPU traces all of them).
+pub const HULL_LAYERS: u32 = 3;
+
+/// The format of the layer texture: t and the undeformed point per crossing.
+pub const LAYER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// The raster pass's uniform. Keep in sync with `struct RasterParams` in `raster.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct RasterParams {
+    /// Row x of the clip transform of deformed points.
+    pub clip_x: [f32; 4],
+    /// Row y.
+    pub clip_y: [f32; 4],
+    /// Row z.
+    pub clip_z: [f32; 4],
+    /// Row w.
+    pub clip_w: [f32; 4],
+    /// xyz: the eye; w: 1 / far.
+    pub eye: [f32; 4],
+    /// x: 1 when the layer peels the previous one of its kind.
+    pub peel: [u32; 4],
+}
+
+impl RasterParams {
+    /// The clip transform of `camera` at `width`×`height`: x and y scaled so that pixel centres
+    /// lie where `Camera::rays` aims, w the distance along the view axis, z from `near` to `far`.
+    pub fn new(camera: &Camera, width: u32, height: u32, near: f32, far: f32, peel: bool) -> Self {
+        let forward = (camera.target - camera.eye).normalize();
+        let right = forward.cross(camera.up).normalize();
+        let up = right.cross(forward);
+        let tan_half = (camera.fov_y.to_radians() * 0.5).tan();
+        let aspect = width as f32 / height as f32;
+        let row = |axis: Vec3, scale: f32| -> [f32; 4] {
+            let a = axis * scale;
+            Vec4::new(a.x, a.y, a.z, -a.dot(camera.eye)).to_array()
+        };
+        let depth_scale = far / (far - near);
+        let w = row(forward, 1.0);
+        let z = [
+            w[0] * depth_scale,
+            w[1] * depth_scale,
+            w[2] * depth_scale,
+            (w[3] - near) * depth_scale,
+        ];
+        Self {
+            clip_x: row(right, 1.0 / (tan_half * aspect)),
+            clip_y: row(up, 1.0 / tan_half),
+            clip_z: z,
+            clip_w: w,
+            eye: [camera.eye.x, camera.eye.y, camera.eye.z, 1.0 / far],
+            peel: [u32::from(peel), 0, 0, 0],
+        }
+    }
+}
+
+/// The two raster pipelines (entries: back faces culled; exits: front faces culled) and their
+/// bind group layout.
+#[derive(Debug)]
+pub struct HullPass {
+    layout: wgpu::BindGroupLayout,
+    entries: wgpu::RenderPipeline,
+    exits: wgpu::RenderPipeline,
+    /// A 1×1 layer bound where there is no previous layer to peel.
+    empty: wgpu::TextureView,
+}
+
+/// The hull uploaded for drawing.
+#[derive(Debug)]
+pub struct HullBuffers {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+impl HullBuffers {
+    /// Uploads `hull`'s deformed and undeformed vertex positions (interleaved) and triangles.
+    pub fn new(context: &GpuContext, hull: &HullMesh) -> Self {
+        let mut vertices: Vec<f32> = Vec::with_capacity(hull.deformed.len() * 6);
+        for (d, u) in hull.deformed.iter().zip(&hull.undeformed) {
+            vertices.extend_from_slice(&[d.x, d.y, d.z, u.x, u.y, u.z]);
+        }
+        let mut indices: Vec<u32> = hull.triangles.iter().flatten().copied().collect();
+        let index_count = indices.len() as u32;
+        if vertices.is_empty() {
+            vertices.resize(6, 0.0);
+        }
+        if indices.is_empty() {
+            indices.resize(3, 0);
+        }
+        Self {
+            vertices: buffer_with(
+                context,
+                "sinew hull vertices",
+                bytemuck::cast_slice(&vertices),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            indices: buffer_with(
+                context,
+                "sinew hull triangles",
+                bytemuck::cast_slice(&indices),
+                wgpu::BufferUsages::INDEX,
+            ),
+            index_count,
+        }
+    }
+}
+
+/// The assembled raster shader.
+pub fn source() -> String {
+    include_str!("raster.wgsl").to_owned()
+}
+
+fn texture_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+impl HullPass {
+    /// Builds both pipelines.
+    pub fn new(context: &GpuContext) -> Result<Self, GpuError> {
+        let device = &context.device;
+        let source = source();
+        context.checked("building the hull pass", || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("sinew hull raster"),
+                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
+            });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("sinew hull raster"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    },
+                    texture_entry(1, wgpu::ShaderStages::FRAGMENT),
+                ],
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("sinew hull raster"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+            let pipeline = |cull: wgpu::Face, label: &str| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(&pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(wgpu::VertexBufferLayout {
+                            array_stride: 24,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &attributes,
+                        })],
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        topology: wgpu::PrimitiveTopology::TriangleList,
+                        front_face: wgpu::FrontFace::Ccw,
+                        cull_mode: Some(cull),
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: wgpu::TextureFormat::Depth32Float,
+                        depth_write_enabled: Some(true),
+                        depth_compare: Some(wgpu::CompareFunction::Less),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some("fs_main"),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: LAYER_FORMAT,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+            let entries = pipeline(wgpu::Face::Back, "sinew hull entries");
+            let exits = pipeline(wgpu::Face::Front, "sinew hull exits");
+            let empty = device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some("sinew no previous layer"),
+                    size: wgpu::Extent3d {
+                        width: 1,
+                        height: 1,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: LAYER_FORMAT,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default());
+            Self {
+                layout,
+                entries,
+                exits,
+                empty,
+            }
+        })
+    }
+
+    /// Records the `2 · HULL_LAYERS` draws of `hull` into `layers` (an array texture of that many
+    /// layers: entry k at layer 2k, exit k at 2k + 1), seen by `camera`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        context: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        hull: &HullBuffers,
+        layers: &wgpu::Texture,
+        camera: &Camera,
+        (width, height): (u32, u32),
+        (near, far): (f32, f32),
+    ) {
+        let device = &context.device;
+        let depth = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("sinew hull depth"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let depth_view = depth.create_view(&Default::default());
+        let layer_view = |layer: u32| {
+            layers.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("sinew hull layer"),
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: layer,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        };
+        let params = |peel: bool| {
+            buffer_with(
+                context,
+                "sinew raster params",
+                bytemuck::bytes_of(&RasterParams::new(camera, width, height, near, far, peel)),
+                wgpu::BufferUsages::UNIFORM,
+            )
+        };
+        let (first, peeling) = (params(false), params(true));
+        for layer in 0..2 * HULL_LAYERS {
+            let previous = (layer >= 2).then(|| layer_view(layer - 2));
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sinew hull raster"),
+                layout: &self.layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: if previous.is_some() { &peeling } else { &first }
+                            .as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(
+                            previous.as_ref().unwrap_or(&self.empty),
+                        ),
+                    },
+                ],
+            });
+            let target = layer_view(layer);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("sinew hull layer"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: -1.0,
+                            g: 0.0,
+                            b: 0.0,
+                            a: 0.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if hull.index_count == 0 {
+                continue;
+            }
+            pass.set_pipeline(if layer % 2 == 0 {
+                &self.entries
+            } else {
+                &self.exits
+            });
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.set_vertex_buffer(0, hull.vertices.slice(..));
+            pass.set_index_buffer(hull.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..hull.index_count, 0, 0..1);
+        }
+    }
+}

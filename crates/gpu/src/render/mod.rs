@@ -1,0 +1,447 @@
+//! The GPU renderer: a deformed scene drawn by rasterizing its hull and tracing curved rays in a
+//! compute pass, matched to `sinew_core::trace::method::render_scene` on the CPU.
+//!
+//! A frame runs in one command buffer:
+//! 1. **Hull pass** ([`hull_pass`]): the hull the CPU builds for the curved-ray methods
+//!    ([`curved_hull`]: offset surface, deformed, subdivided) is drawn [`HULL_LAYERS`] times for
+//!    entries and as many for exits, depth-peeled, into an array texture holding per pixel the
+//!    ray distance t of each crossing and the interpolated undeformed point.
+//! 2. **Trace pass** (`nlst.wgsl`, `trace_curved`; `trace_undeformed` for plain sphere tracing):
+//!    per pixel, the crossings are paired into intervals as
+//!    `hull::intervals_from_hits` pairs them, and each interval is traced with Newton start
+//!    refinement and the σ-parameterized Bogacki–Shampine/Euler integrator of `nlst_trace`
+//!    (or the naive one), evaluating S and the edits by interpreting the same flat programs the
+//!    CPU runs ([`PackedPrograms`]) and the deformers from the same plain data
+//!    ([`DeformEncoding`](crate::kernels::deform::DeformEncoding)).
+//! 3. **Shading pass** (`shade`): the hit is shaded as on the CPU; colour, depth, counts and the
+//!    termination reason come back per pixel.
+//!
+//! Pipelines do not depend on the scene: they are built once per [`GpuRenderer`], and a new
+//! scene — a moved brush, a changed deformer — only fills buffers ([`GpuRenderer::pipelines_built`]
+//! counts builds; a test checks it stays put).
+
+mod frame;
+pub mod hull_pass;
+mod programs;
+#[cfg(test)]
+mod tests;
+
+pub use frame::{Frame, GpuMethod, Hit, Pixel, termination_name, termination_prelude};
+pub use hull_pass::{HULL_LAYERS, HullBuffers, HullPass, RasterParams};
+pub use programs::PackedPrograms;
+
+use crate::compute::buffer_with;
+use crate::context::{GpuContext, GpuError};
+use crate::kernels::deform::{DeformEncoding, GpuLayer};
+use sinew_core::deform::{DeformerStack, SharedWeights};
+use sinew_core::image::{Render, Termination};
+use sinew_core::scene::Scene;
+use sinew_core::trace::method::{CurveOptions, curved_hull};
+use std::cell::Cell;
+use std::time::{Duration, Instant};
+
+/// The NLST kernel's entry point and bindings.
+pub const NLST_WGSL: &str = include_str!("nlst.wgsl");
+
+/// Invocations per workgroup along x and y; keep in sync with `@workgroup_size` in `nlst.wgsl`.
+const TILE: u32 = 8;
+
+/// The assembled NLST kernel: the opcode, deformer-kind and termination preludes, the
+/// interpreter, the deformer stack, then `nlst.wgsl`.
+pub fn nlst_source() -> String {
+    let mut out = crate::kernels::prelude();
+    for part in [
+        crate::kernels::deform::prelude().as_str(),
+        termination_prelude().as_str(),
+        crate::kernels::SDF_WGSL,
+        crate::kernels::deform::DEFORM_LIB_WGSL,
+        NLST_WGSL,
+    ] {
+        out.push('\n');
+        out.push_str(part);
+    }
+    out
+}
+
+/// A GPU frame and what it cost.
+#[derive(Debug, Clone)]
+pub struct GpuRender {
+    /// Colour, depth, S evaluations, shading evaluations and terminations per pixel, as the CPU
+    /// renderer fills them.
+    pub render: Render,
+    /// Deformer evaluations of the primary traces, summed over the pixels.
+    pub deformer_evals_total: u64,
+    /// Hull triangles before subdivision (0 for the undeformed method).
+    pub triangles_before_subdivision: u64,
+    /// Hull triangles drawn.
+    pub triangles: u64,
+    /// Time to build the hull on the CPU (and upload it).
+    pub hull_time: Duration,
+    /// Time from submitting the frame to having its pixels back.
+    pub gpu_time: Duration,
+}
+
+/// The pipelines of the GPU renderer, built once on a context.
+#[derive(Debug)]
+pub struct GpuRenderer<'a> {
+    context: &'a GpuContext,
+    hull_pass: HullPass,
+    layout: wgpu::BindGroupLayout,
+    trace_curved: wgpu::ComputePipeline,
+    trace_undeformed: wgpu::ComputePipeline,
+    shade: wgpu::ComputePipeline,
+    pipelines_built: Cell<u32>,
+}
+
+fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    }
+}
+
+fn storage(read_only: bool) -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only },
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    }
+}
+
+impl<'a> GpuRenderer<'a> {
+    /// Builds the hull pass and the NLST pipeline on `context`.
+    pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
+        let hull_pass = HullPass::new(context)?;
+        let device = &context.device;
+        let source = nlst_source();
+        let (layout, pipeline) = context.checked("building the NLST passes", || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("sinew nlst"),
+                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
+            });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("sinew nlst"),
+                entries: &[
+                    entry(
+                        0,
+                        wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Uniform,
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                    ),
+                    entry(1, storage(true)),
+                    entry(2, storage(true)),
+                    entry(3, storage(true)),
+                    entry(4, storage(true)),
+                    entry(
+                        5,
+                        wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                            view_dimension: wgpu::TextureViewDimension::D2Array,
+                            multisampled: false,
+                        },
+                    ),
+                    entry(6, storage(false)),
+                    entry(7, storage(false)),
+                ],
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("sinew nlst"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = |entry_point: &str| {
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry_point),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry_point),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+            };
+            let pipelines = [
+                pipeline("trace_curved"),
+                pipeline("trace_undeformed"),
+                pipeline("shade"),
+            ];
+            (layout, pipelines)
+        })?;
+        let [trace_curved, trace_undeformed, shade] = pipeline;
+        Ok(Self {
+            context,
+            hull_pass,
+            layout,
+            trace_curved,
+            trace_undeformed,
+            shade,
+            pipelines_built: Cell::new(5),
+        })
+    }
+
+    /// Pipelines built so far (five at creation: hull entries and exits, the two trace passes and
+    /// the shading pass). Rendering never builds more, whatever the scene.
+    pub fn pipelines_built(&self) -> u32 {
+        self.pipelines_built.get()
+    }
+
+    /// The adapter's name.
+    pub fn adapter_name(&self) -> String {
+        self.context.adapter_name()
+    }
+
+    /// Renders `scene` with `method`: the hull of the curved methods is built on the CPU with
+    /// `curve` (as [`curved_hull`] builds it for the CPU), the rest runs on the GPU. `weights`
+    /// holds one weight field per skin deformer (the GPU does not evaluate skins yet).
+    pub fn render(
+        &self,
+        scene: &Scene,
+        method: GpuMethod,
+        curve: &CurveOptions,
+        weights: &[SharedWeights],
+    ) -> Result<GpuRender, GpuError> {
+        let invalid = |e: &dyn std::fmt::Display| GpuError::Invalid(e.to_string());
+        let base = scene.compile().map_err(|e| invalid(&e))?;
+        let edits = scene.compile_edits().map_err(|e| invalid(&e))?;
+        let (deformers, edits) = if method.uses_hull() {
+            (scene.deformers.as_slice(), edits)
+        } else {
+            (&[][..], None)
+        };
+        let started = Instant::now();
+        let programs = PackedPrograms::new(base, edits)?;
+        let encoding = DeformEncoding::new(deformers)?;
+        let (hull, triangles_before) = if method.uses_hull() {
+            let stack = DeformerStack::new(deformers, weights).map_err(|e| invalid(&e))?;
+            let (hull, before) =
+                curved_hull(scene, &programs.base, &stack, curve).map_err(|e| invalid(&e))?;
+            (Some(hull), before)
+        } else {
+            (None, 0)
+        };
+        let (w, h) = (scene.render.width, scene.render.height);
+        let context = self.context;
+        let device = &context.device;
+        let frame = Frame::new(
+            scene,
+            &programs,
+            method,
+            encoding.layers.len() as u32,
+            HULL_LAYERS,
+        );
+        let pixel_bytes = u64::from(w) * u64::from(h) * std::mem::size_of::<Pixel>() as u64;
+        if pixel_bytes > device.limits().max_storage_buffer_binding_size {
+            return Err(GpuError::Invalid(format!(
+                "a {w}×{h} frame does not fit one storage buffer on this device"
+            )));
+        }
+        let hull_buffers = hull.as_ref().map(|hull| HullBuffers::new(context, hull));
+        let hull_time = started.elapsed();
+
+        let started = Instant::now();
+        let bytes = context.checked("rendering a frame", || {
+            let layers = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("sinew hull layers"),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 2 * HULL_LAYERS,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: hull_pass::LAYER_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let mut encoder = device.create_command_encoder(&Default::default());
+            let size = frame::scene_size(&programs.base);
+            match &hull_buffers {
+                Some(hull_buffers) => self.hull_pass.record(
+                    context,
+                    &mut encoder,
+                    hull_buffers,
+                    &layers,
+                    &scene.camera,
+                    (w, h),
+                    (1e-4 * size, 2.0 * scene.render.max_distance + size),
+                ),
+                None => {
+                    // Nothing to draw: clear the layers to "no crossing".
+                    for layer in 0..2 * HULL_LAYERS {
+                        let view = layers.create_view(&wgpu::TextureViewDescriptor {
+                            dimension: Some(wgpu::TextureViewDimension::D2),
+                            base_array_layer: layer,
+                            array_layer_count: Some(1),
+                            ..Default::default()
+                        });
+                        let _ = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                            label: Some("sinew empty layer"),
+                            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                                view: &view,
+                                depth_slice: None,
+                                resolve_target: None,
+                                ops: wgpu::Operations {
+                                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                                        r: -1.0,
+                                        g: 0.0,
+                                        b: 0.0,
+                                        a: 0.0,
+                                    }),
+                                    store: wgpu::StoreOp::Store,
+                                },
+                            })],
+                            depth_stencil_attachment: None,
+                            timestamp_writes: None,
+                            occlusion_query_set: None,
+                            multiview_mask: None,
+                        });
+                    }
+                }
+            }
+            let mut deform_layers = encoding.layers.clone();
+            if deform_layers.is_empty() {
+                deform_layers.push(GpuLayer { kind: 0, offset: 0 });
+            }
+            let mut deform_data = encoding.data.clone();
+            if deform_data.is_empty() {
+                deform_data.push(0.0);
+            }
+            let storage_use = wgpu::BufferUsages::STORAGE;
+            let frame_buffer = buffer_with(
+                context,
+                "sinew frame",
+                bytemuck::bytes_of(&frame),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let instr_buffer = buffer_with(
+                context,
+                "sinew programs",
+                bytemuck::cast_slice(&programs.instrs),
+                storage_use,
+            );
+            let const_buffer = buffer_with(
+                context,
+                "sinew constants",
+                bytemuck::cast_slice(&programs.consts),
+                storage_use,
+            );
+            let layer_buffer = buffer_with(
+                context,
+                "sinew deform layers",
+                bytemuck::cast_slice(&deform_layers),
+                storage_use,
+            );
+            let data_buffer = buffer_with(
+                context,
+                "sinew deform parameters",
+                bytemuck::cast_slice(&deform_data),
+                storage_use,
+            );
+            let pixels = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sinew pixels"),
+                size: pixel_bytes,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let readback = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sinew pixels readback"),
+                size: pixel_bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let layers_view = layers.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2Array),
+                ..Default::default()
+            });
+            let buffers = [
+                &frame_buffer,
+                &instr_buffer,
+                &const_buffer,
+                &layer_buffer,
+                &data_buffer,
+            ];
+            let mut entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
+                .iter()
+                .enumerate()
+                .map(|(binding, buffer)| wgpu::BindGroupEntry {
+                    binding: binding as u32,
+                    resource: buffer.as_entire_binding(),
+                })
+                .collect();
+            entries.push(wgpu::BindGroupEntry {
+                binding: 5,
+                resource: wgpu::BindingResource::TextureView(&layers_view),
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 6,
+                resource: pixels.as_entire_binding(),
+            });
+            let hits = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sinew hits"),
+                size: pixel_bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 7,
+                resource: hits.as_entire_binding(),
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sinew nlst"),
+                layout: &self.layout,
+                entries: &entries,
+            });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sinew nlst"),
+                    timestamp_writes: None,
+                });
+                pass.set_bind_group(0, &bind_group, &[]);
+                let trace = if method.uses_hull() {
+                    &self.trace_curved
+                } else {
+                    &self.trace_undeformed
+                };
+                for pipeline in [trace, &self.shade] {
+                    pass.set_pipeline(pipeline);
+                    pass.dispatch_workgroups(w.div_ceil(TILE), h.div_ceil(TILE), 1);
+                }
+            }
+            encoder.copy_buffer_to_buffer(&pixels, 0, &readback, 0, pixel_bytes);
+            context.queue.submit([encoder.finish()]);
+            readback
+        })?;
+        let data = crate::compute::read_back(context, &bytes)?;
+        let gpu_time = started.elapsed();
+        let pixels: &[Pixel] = bytemuck::cast_slice(&data);
+        let mut render = Render::new(w, h);
+        let mut deformer_evals_total = 0u64;
+        for (k, px) in pixels.iter().enumerate() {
+            render.color[k] = glam::Vec3::new(px.color[0], px.color[1], px.color[2]);
+            render.depth[k] = if px.color[3] >= 0.0 {
+                px.color[3]
+            } else {
+                f32::INFINITY
+            };
+            render.evals[k] = px.counts[0];
+            render.shading_evals[k] = px.counts[1];
+            render.termination[k] = *Termination::ALL
+                .get(px.counts[2] as usize)
+                .unwrap_or(&Termination::MaxIterations);
+            deformer_evals_total += u64::from(px.counts[3]);
+        }
+        Ok(GpuRender {
+            render,
+            deformer_evals_total,
+            triangles_before_subdivision: triangles_before,
+            triangles: hull.as_ref().map_or(0, |h| h.triangle_count() as u64),
+            hull_time,
+            gpu_time,
+        })
+    }
+}

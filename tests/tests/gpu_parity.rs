@@ -1,0 +1,121 @@
+//! The GPU renderer against the CPU reference on the benchmark scenes of the NLST issue.
+//!
+//! Bar (from the GPU issue): at 128×128, GPU `nlst` against CPU `nlst`: pixels whose hit/miss
+//! differs ≤ 0.2 %, depth difference p99 ≤ 0.05 % of the scene diagonal on common hits, and S
+//! evaluations per pixel within 5 % on average. Both sides trace the same hull (built once, on the
+//! CPU, by `curved_hull`), with the same settings as the accuracy tests (hit threshold 0.005 pixel
+//! footprints, 1024 iterations).
+//!
+//! These tests need an adapter and FAIL without one (the error says what to install); they never
+//! skip. `scripts/test` installs Mesa's software Vulkan.
+
+use sinew_core::scene::Scene;
+use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
+use sinew_core::trace::nlst::NlstSettings;
+use sinew_gpu::{GpuContext, GpuMethod, GpuRenderer};
+use std::path::Path;
+
+const SIZE: u32 = 128;
+
+fn context() -> GpuContext {
+    GpuContext::new().unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn load(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/deformed")
+        .join(format!("{name}.ron"));
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.render.width = SIZE;
+    scene.render.height = SIZE;
+    scene.render.hit_threshold = 0.005;
+    scene.render.max_iterations = 1024;
+    scene
+}
+
+/// The parity figures of one scene.
+struct Parity {
+    mismatch: f64,
+    p99: f64,
+    evals_ratio: f64,
+}
+
+fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method, gpu_method: GpuMethod) -> Parity {
+    let scene = load(name);
+    let weights = sinew_editor::weights_for(name);
+    let curve = CurveOptions::default();
+    let cpu = render_scene(&scene, method, &curve, &weights, &|_| {})
+        .unwrap_or_else(|e| panic!("{name} on the CPU: {e}"));
+    let gpu = renderer
+        .render(&scene, gpu_method, &curve, &weights)
+        .unwrap_or_else(|e| panic!("{name} on the GPU: {e}"));
+    let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
+    let as_method = MethodRender {
+        render: gpu.render.clone(),
+        ..cpu.clone()
+    };
+    let score = sinew_editor::accuracy_against(diagonal, &as_method, &cpu);
+    let mean = |evals: &[u32]| evals.iter().map(|&e| e as f64).sum::<f64>() / evals.len() as f64;
+    let parity = Parity {
+        mismatch: score.mismatch_pct / 100.0,
+        p99: score.depth_p99_rel,
+        evals_ratio: mean(&gpu.render.evals) / mean(&cpu.render.evals),
+    };
+    println!(
+        "{name} ({}): mismatch {:.4} %, depth p99 {:.5} % of the diagonal, S evals GPU/CPU {:.4}, PSNR {:.1} dB",
+        method.name(),
+        100.0 * parity.mismatch,
+        100.0 * parity.p99,
+        parity.evals_ratio,
+        score.psnr_db
+    );
+    parity
+}
+
+fn assert_parity(name: &str, method: Method, gpu_method: GpuMethod) {
+    let context = context();
+    let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
+    let p = parity(&renderer, name, method, gpu_method);
+    assert!(p.mismatch <= 0.002, "{name}: hit/miss differs on {:.3} %", 100.0 * p.mismatch);
+    assert!(p.p99 <= 0.0005, "{name}: depth p99 {:.4} % of the diagonal", 100.0 * p.p99);
+    assert!(
+        (p.evals_ratio - 1.0).abs() <= 0.05,
+        "{name}: S evaluations GPU/CPU = {:.3}",
+        p.evals_ratio
+    );
+}
+
+fn nlst() -> (Method, GpuMethod) {
+    let settings = NlstSettings::default();
+    (Method::Nlst(settings), GpuMethod::Nlst(settings))
+}
+
+#[test]
+fn twisted_bar_matches_the_cpu() {
+    let (m, g) = nlst();
+    assert_parity("twisted-bar", m, g);
+}
+
+#[test]
+fn bent_bar_matches_the_cpu() {
+    let (m, g) = nlst();
+    assert_parity("bent-bar", m, g);
+}
+
+#[test]
+fn kelvinlet_creature_matches_the_cpu() {
+    let (m, g) = nlst();
+    assert_parity("creature-grab", m, g);
+}
+
+#[test]
+fn ffd_creature_matches_the_cpu() {
+    let (m, g) = nlst();
+    assert_parity("creature-ffd", m, g);
+}
+
+#[test]
+fn nlst_plus_matches_the_cpu() {
+    let settings = NlstSettings::plus();
+    assert_parity("twisted-bar", Method::Nlst(settings), GpuMethod::Nlst(settings));
+}
