@@ -119,3 +119,48 @@ fn nlst_plus_matches_the_cpu() {
     let settings = NlstSettings::plus();
     assert_parity("twisted-bar", Method::Nlst(settings), GpuMethod::Nlst(settings));
 }
+
+#[test]
+fn skinned_arm_matches_the_cpu() {
+    let (m, g) = nlst();
+    assert_parity("arm-skin", m, g);
+}
+
+#[test]
+fn undeformed_matches_the_cpu() {
+    assert_parity("creature-grab", Method::Undeformed, GpuMethod::Undeformed);
+}
+
+#[test]
+fn small_step_matches_the_cpu() {
+    assert_parity(
+        "bent-bar",
+        Method::SmallStep { step_scale: 0.5 },
+        GpuMethod::Naive { step_scale: 0.5 },
+    );
+}
+
+#[test]
+fn a_moved_brush_rebuilds_no_pipeline() {
+    let context = context();
+    let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
+    let built = renderer.pipelines_built();
+    let mut scene = load("bent-bar");
+    scene.render.width = 32;
+    scene.render.height = 32;
+    let curve = CurveOptions::default();
+    let (_, gpu) = nlst();
+    let before = renderer.render(&scene, gpu, &curve, &[]).unwrap();
+    // A numbers-only change: the first brush grows.
+    let brush = &mut scene.brushes[0];
+    brush.transform.scale *= 1.2;
+    let after = renderer.render(&scene, gpu, &curve, &[]).unwrap();
+    assert_eq!(renderer.pipelines_built(), built, "a parameter change rebuilt pipelines");
+    let hits = |r: &sinew_gpu::GpuRender| r.render.depth.iter().filter(|d| d.is_finite()).count();
+    assert!(
+        hits(&after) > hits(&before),
+        "the bigger brush covers more pixels ({} → {})",
+        hits(&before),
+        hits(&after)
+    );
+}

@@ -2,7 +2,7 @@
 //! which takes the GPU when an adapter exists and the method runs there.
 
 use anyhow::{Context, Result};
-use sinew_core::deform::{Deformer, SharedWeights};
+use sinew_core::deform::SharedWeights;
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
 use sinew_gpu::{GpuContext, GpuMethod, GpuRenderer};
@@ -19,17 +19,7 @@ pub enum Backend {
 }
 
 /// The GPU form of `method`, or why it has none.
-pub fn gpu_method(scene: &Scene, method: Method) -> Result<GpuMethod, String> {
-    if let Some(index) = scene
-        .deformers
-        .iter()
-        .position(|d| matches!(d, Deformer::Skin(_)))
-        && method != Method::Undeformed
-    {
-        return Err(format!(
-            "deformers[{index}] is a skin, which the GPU does not evaluate yet"
-        ));
-    }
+pub fn gpu_method(method: Method) -> Result<GpuMethod, String> {
     match method {
         Method::Undeformed => Ok(GpuMethod::Undeformed),
         Method::Nlst(settings) => Ok(GpuMethod::Nlst(settings)),
@@ -62,7 +52,7 @@ pub fn try_gpu(
     if backend == Backend::Cpu {
         return Ok(None);
     }
-    let gpu = match gpu_method(scene, method) {
+    let gpu = match gpu_method(method) {
         Ok(gpu) => gpu,
         Err(why) if backend == Backend::Auto => {
             eprintln!("rendering on the CPU: {why}");

@@ -80,7 +80,10 @@ pub(crate) fn dispatch_and_read(
 
 /// Waits for the GPU and returns the bytes of `readback` (a `MAP_READ` buffer a submitted copy
 /// fills).
-pub(crate) fn read_back(context: &GpuContext, readback: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+pub(crate) fn read_back(
+    context: &GpuContext,
+    readback: &wgpu::Buffer,
+) -> Result<Vec<u8>, GpuError> {
     let device = &context.device;
     let (sender, receiver) = std::sync::mpsc::channel();
     readback.map_async(wgpu::MapMode::Read, .., move |result| {

@@ -21,12 +21,14 @@
 //! These tests need an adapter and FAIL without one (the error says what to install); they never
 //! skip. `scripts/test` installs Mesa's software Vulkan.
 
+use glam::Quat;
 use glam::{Mat3, Vec3};
 use sinew_core::deform::{
-    Bend, Deform, Deformer, DeformerStack, Falloff, Ffd, Kelvinlet, KelvinletBrush, Normalization,
-    Twist,
+    Bend, Deform, Deformer, DeformerStack, Falloff, Ffd, GridWeights, Joint, Kelvinlet,
+    KelvinletBrush, Normalization, Pose, SharedWeights, Skin, SkinMode, Top4Weights, Twist,
 };
 use sinew_gpu::{GpuContext, GpuDeformStack, GpuDeformer};
+use std::sync::Arc;
 
 const POINTS: usize = 4096;
 const TOLERANCE: f32 = 1e-4;
@@ -100,6 +102,8 @@ fn compare(points: &[Vec3], cpu: &[(Vec3, Mat3)], gpu: &[(Vec3, Mat3)]) -> Diff 
 struct Case {
     name: String,
     deformers: Vec<Deformer>,
+    /// One weight field per skin.
+    weights: Vec<SharedWeights>,
     lo: Vec3,
     hi: Vec3,
 }
@@ -108,6 +112,7 @@ fn case(name: impl Into<String>, deformers: Vec<Deformer>, lo: Vec3, hi: Vec3) -
     Case {
         name: name.into(),
         deformers,
+        weights: Vec::new(),
         lo,
         hi,
     }
@@ -121,10 +126,11 @@ fn check(group: &str, cases: &[Case]) {
     for (seed, case) in cases.iter().enumerate() {
         let mut rng = Rng::new(seed as u64 + 101);
         let points: Vec<Vec3> = (0..POINTS).map(|_| rng.vec(case.lo, case.hi)).collect();
-        let stack = GpuDeformStack::new(&context, &case.deformers).expect("stack uploads");
+        let stack = GpuDeformStack::with_weights(&context, &case.deformers, &case.weights)
+            .expect("stack uploads");
         assert_eq!(stack.len(), case.deformers.len());
         let gpu = deformer.eval(&stack, &points).expect("GPU eval");
-        let cpu_stack = DeformerStack::new(&case.deformers, &[]).expect("valid stack");
+        let cpu_stack = DeformerStack::new(&case.deformers, &case.weights).expect("valid stack");
         let cpu: Vec<(Vec3, Mat3)> = points
             .iter()
             .map(|&p| {
@@ -373,8 +379,74 @@ fn random_stacks_of_four_match_the_cpu() {
     check("stack", &cases);
 }
 
+/// A chain of six joints up y, bent at every joint, over a grid of six overlapping weights per
+/// node (so the top-four reduction drops some): the CPU samples it as `Top4Weights`, the form the
+/// GPU uploads.
+fn skin_case(mode: SkinMode) -> Case {
+    let joints: Vec<Joint> = (0..6u32)
+        .map(|i| {
+            let rest = Pose {
+                translation: Vec3::new(0.0, if i == 0 { -1.5 } else { 0.6 }, 0.0),
+                rotation: Quat::IDENTITY,
+            };
+            Joint {
+                name: format!("j{i}"),
+                parent: i.checked_sub(1),
+                rest,
+                posed: Pose {
+                    rotation: Quat::from_axis_angle(
+                        Vec3::new(0.3, 0.2, 1.0).normalize(),
+                        0.35 * (i as f32 - 1.5),
+                    ),
+                    ..rest
+                },
+            }
+        })
+        .collect();
+    let grid = GridWeights::from_fn(
+        Vec3::splat(-2.0),
+        Vec3::splat(2.0),
+        [9, 11, 7],
+        6,
+        |p, w| {
+            let mut sum = 0.0;
+            for (j, wj) in w.iter_mut().enumerate() {
+                let centre = -1.5 + 0.6 * j as f32;
+                let d = p.y - centre;
+                *wj = (-(d * d) * 2.0).exp() * (1.0 + 0.2 * (p.x * (j as f32 + 1.0)).sin());
+                sum += *wj;
+            }
+            for wj in w.iter_mut() {
+                *wj /= sum;
+            }
+        },
+    )
+    .expect("the weight grid is valid");
+    let skin = Skin {
+        joints,
+        mode,
+        clips: Vec::new(),
+        ..Skin::default()
+    };
+    Case {
+        name: format!("skin {mode:?}"),
+        deformers: vec![Deformer::Skin(skin)],
+        weights: vec![Arc::new(Top4Weights::new(grid))],
+        lo: Vec3::splat(-1.9),
+        hi: Vec3::splat(1.9),
+    }
+}
+
 #[test]
-fn empty_stack_is_the_identity_and_skins_are_refused() {
+fn skins_match_the_cpu() {
+    check(
+        "skin",
+        &[skin_case(SkinMode::Lbs), skin_case(SkinMode::Dqs)],
+    );
+}
+
+#[test]
+fn empty_stack_is_the_identity_and_skins_need_weights() {
     let context = context();
     let deformer = GpuDeformer::new(&context).expect("deform kernel builds");
     let stack = GpuDeformStack::new(&context, &[]).expect("empty stack uploads");
@@ -388,5 +460,5 @@ fn empty_stack_is_the_identity_and_skins_are_refused() {
     assert!(deformer.eval(&stack, &[]).expect("no points").is_empty());
     let skin = Deformer::Skin(Default::default());
     let error = GpuDeformStack::new(&context, &[skin]).unwrap_err();
-    assert!(error.to_string().contains("skin"), "{error}");
+    assert!(error.to_string().contains("weight field"), "{error}");
 }

@@ -27,6 +27,12 @@ pub trait WeightField {
 
     /// Calls `sink` once for every joint whose weight or gradient may be non-zero at `p`.
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight));
+
+    /// The grid this field samples, when it is one: the GPU uploads its four largest weights per
+    /// node and samples them as [`Top4Weights`] does. `None` for fields given as functions.
+    fn grid(&self) -> Option<&GridWeights> {
+        None
+    }
 }
 
 impl<W: WeightField + ?Sized> WeightField for &W {
@@ -35,6 +41,8 @@ impl<W: WeightField + ?Sized> WeightField for &W {
     }
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
         (**self).weights(p, sink)
+    }    fn grid(&self) -> Option<&GridWeights> {
+        (**self).grid()
     }
 }
 
@@ -44,6 +52,8 @@ impl<W: WeightField + ?Sized> WeightField for std::sync::Arc<W> {
     }
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
         (**self).weights(p, sink)
+    }    fn grid(&self) -> Option<&GridWeights> {
+        (**self).grid()
     }
 }
 
@@ -302,6 +312,10 @@ impl WeightField for GridWeights {
         self.joints
     }
 
+    fn grid(&self) -> Option<&GridWeights> {
+        Some(self)
+    }
+
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
         let (corners, frac, slope) = self.locate(p);
         for joint in 0..self.joints {
@@ -351,6 +365,10 @@ impl Top4Weights {
 impl WeightField for Top4Weights {
     fn joint_count(&self) -> usize {
         self.grid.joints
+    }
+
+    fn grid(&self) -> Option<&GridWeights> {
+        Some(&self.grid)
     }
 
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {

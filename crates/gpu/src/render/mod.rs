@@ -195,7 +195,8 @@ impl<'a> GpuRenderer<'a> {
 
     /// Renders `scene` with `method`: the hull of the curved methods is built on the CPU with
     /// `curve` (as [`curved_hull`] builds it for the CPU), the rest runs on the GPU. `weights`
-    /// holds one weight field per skin deformer (the GPU does not evaluate skins yet).
+    /// holds one weight field per skin deformer; they must be grids (see
+    /// [`DeformEncoding::with_weights`]).
     pub fn render(
         &self,
         scene: &Scene,
@@ -206,14 +207,14 @@ impl<'a> GpuRenderer<'a> {
         let invalid = |e: &dyn std::fmt::Display| GpuError::Invalid(e.to_string());
         let base = scene.compile().map_err(|e| invalid(&e))?;
         let edits = scene.compile_edits().map_err(|e| invalid(&e))?;
-        let (deformers, edits) = if method.uses_hull() {
-            (scene.deformers.as_slice(), edits)
+        let (deformers, weights, edits) = if method.uses_hull() {
+            (scene.deformers.as_slice(), weights, edits)
         } else {
-            (&[][..], None)
+            (&[][..], &[][..], None)
         };
         let started = Instant::now();
         let programs = PackedPrograms::new(base, edits)?;
-        let encoding = DeformEncoding::new(deformers)?;
+        let encoding = DeformEncoding::with_weights(deformers, weights)?;
         let (hull, triangles_before) = if method.uses_hull() {
             let stack = DeformerStack::new(deformers, weights).map_err(|e| invalid(&e))?;
             let (hull, before) =

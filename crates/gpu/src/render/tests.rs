@@ -31,7 +31,10 @@ fn nlst_kernel_reports_every_termination_reason() {
             source.contains(&format!("const {name}: u32 = {index}u;")),
             "the prelude lacks {name}"
         );
-        assert!(has_identifier(NLST_WGSL, &name), "nlst.wgsl never sets {name}");
+        assert!(
+            has_identifier(NLST_WGSL, &name),
+            "nlst.wgsl never sets {name}"
+        );
     }
 }
 

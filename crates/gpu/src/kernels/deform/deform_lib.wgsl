@@ -307,6 +307,122 @@ fn eval_ffd(o: u32, p: vec3<f32>) -> Evaluation {
     return Evaluation(p + offset, IDENTITY + mat3x3<f32>(g0 / size.x, g1 / size.y, g2 / size.z));
 }
 
+// ---- skins ----
+
+// A quaternion (xyz vector part, w scalar part) product, as `skin.rs::Q::mul`.
+fn q_mul(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(b.xyz * a.w + a.xyz * b.w + cross(a.xyz, b.xyz), a.w * b.w - dot(a.xyz, b.xyz));
+}
+
+fn q_conj(q: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(-q.xyz, q.w);
+}
+
+// The matrix of x ↦ vec(q x q*), as `Q::sandwich`.
+fn q_sandwich(q: vec4<f32>) -> mat3x3<f32> {
+    let w = q.w;
+    let v = q.xyz;
+    return diagonal(w * w - dot(v, v)) + outer(v, v * 2.0)
+        + mat3x3<f32>(vec3<f32>(0.0, v.z, -v.y), vec3<f32>(-v.z, 0.0, v.x), vec3<f32>(v.y, -v.x, 0.0)) * (2.0 * w);
+}
+
+// vec(a x b*) for a point x, as `Q::sandwich2`.
+fn q_sandwich2(a: vec4<f32>, x: vec3<f32>, b: vec4<f32>) -> vec3<f32> {
+    return q_mul(q_mul(a, vec4<f32>(x, 0.0)), q_conj(b)).xyz;
+}
+
+// Skin: mode (0 LBS, 1 DQS), joints, node counts (3), grid min (3), cell size (3), then 20 per
+// joint (matrix columns, translation, real and dual quaternion), then 8 per node (four joints as
+// bits, four weights). The weights are sampled as `Top4Weights`: every corner of the point's
+// cell contributes its four joints with its trilinear coefficient, and since LBS and the DQS
+// blend are linear in the weights and their gradients, contributions of one joint simply add.
+fn eval_skin(o: u32, p: vec3<f32>) -> Evaluation {
+    let dqs = u1(o) != 0u;
+    let joint_count = u1(o + 1u);
+    let nodes = vec3<u32>(u1(o + 2u), u1(o + 3u), u1(o + 4u));
+    let grid_min = v3(o + 5u);
+    let cell = v3(o + 8u);
+    let motions = o + 11u;
+    let node_data = motions + 20u * joint_count;
+    // `GridWeights::locate`.
+    let g = (p - grid_min) / cell;
+    var base = vec3<u32>(0u);
+    var frac = vec3<f32>(0.0);
+    var slope = vec3<f32>(0.0);
+    for (var a = 0u; a < 3u; a++) {
+        let last = f32(nodes[a] - 1u);
+        let clamped = clamp(g[a], 0.0, last);
+        let i = min(u32(floor(clamped)), nodes[a] - 2u);
+        base[a] = i;
+        frac[a] = clamped - f32(i);
+        if g[a] >= 0.0 && g[a] <= last {
+            slope[a] = 1.0 / cell[a];
+        }
+    }
+    var position = vec3<f32>(0.0);
+    var jacobian = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var real = vec4<f32>(0.0);
+    var dual = vec4<f32>(0.0);
+    var d_real: array<vec4<f32>, 3>;
+    var d_dual: array<vec4<f32>, 3>;
+    for (var k = 0u; k < 3u; k++) {
+        d_real[k] = vec4<f32>(0.0);
+        d_dual[k] = vec4<f32>(0.0);
+    }
+    for (var c = 0u; c < 8u; c++) {
+        let off = vec3<u32>(c & 1u, (c >> 1u) & 1u, (c >> 2u) & 1u);
+        let f = select(vec3<f32>(1.0) - frac, frac, off == vec3<u32>(1u));
+        let df = select(vec3<f32>(-1.0), vec3<f32>(1.0), off == vec3<u32>(1u));
+        let coefficient = f.x * f.y * f.z;
+        let d_coefficient = vec3<f32>(df.x * f.y * f.z, f.x * df.y * f.z, f.x * f.y * df.z) * slope;
+        let at = base + off;
+        let node = at.x + nodes.x * (at.y + nodes.y * at.z);
+        let n = node_data + 8u * node;
+        for (var s = 0u; s < 4u; s++) {
+            let weight = f1(n + 4u + s);
+            if weight <= 0.0 {
+                continue;
+            }
+            let m = motions + 20u * u1(n + s);
+            let w = weight * coefficient;
+            let gw = d_coefficient * weight;
+            if dqs {
+                let qr = vec4<f32>(f1(m + 12u), f1(m + 13u), f1(m + 14u), f1(m + 15u));
+                let qd = vec4<f32>(f1(m + 16u), f1(m + 17u), f1(m + 18u), f1(m + 19u));
+                real += qr * w;
+                dual += qd * w;
+                for (var k = 0u; k < 3u; k++) {
+                    d_real[k] += qr * gw[k];
+                    d_dual[k] += qd * gw[k];
+                }
+            } else {
+                let a = m3(m);
+                let y = a * p + v3(m + 9u);
+                position += y * w;
+                jacobian += a * w + outer(y, gw);
+            }
+        }
+    }
+    if !dqs {
+        return Evaluation(position, jacobian);
+    }
+    // D = (vec(b x̂ b*) + 2 vec(b_d b*)) / |b|², as `eval_dqs`.
+    let norm = dot(real, real);
+    let sandwich = q_sandwich(real);
+    let numerator = sandwich * p + q_mul(dual, q_conj(real)).xyz * 2.0;
+    let pos = numerator / norm;
+    var columns: array<vec3<f32>, 3>;
+    for (var k = 0u; k < 3u; k++) {
+        let dr = d_real[k];
+        let dd = d_dual[k];
+        let d_numerator = q_sandwich2(dr, p, real) + q_sandwich2(real, p, dr)
+            + (q_mul(dd, q_conj(real)).xyz + q_mul(dual, q_conj(dr)).xyz) * 2.0;
+        let d_norm = 2.0 * dot(real, dr);
+        columns[k] = (d_numerator - pos * d_norm) / norm;
+    }
+    return Evaluation(pos, sandwich * (1.0 / norm) + mat3x3<f32>(columns[0], columns[1], columns[2]));
+}
+
 // D = Dₙ ∘ … ∘ D₁ of the first `layer_count` layers at `point`: the position and J = Jₙ(xₙ₋₁) ⋯ J₁(x̂),
 // as `DeformerStack::eval`.
 fn stack_eval(point: vec3<f32>, layer_count: u32) -> Evaluation {
@@ -328,6 +444,9 @@ fn stack_eval(point: vec3<f32>, layer_count: u32) -> Evaluation {
             }
             case DEFORM_FFD: {
                 e = eval_ffd(layer.offset, position);
+            }
+            case DEFORM_SKIN: {
+                e = eval_skin(layer.offset, position);
             }
             default: {}
         }

@@ -9,8 +9,11 @@
 //! from the same numbers. `deform.wgsl` then mirrors each kind's `Deform::eval` operation for
 //! operation, and composes the layers in order (`deformers[0]` first).
 //!
-//! Skins are not supported yet: their weight grid (`GridWeights`) keeps its node values private,
-//! so there is nothing to upload. [`GpuDeformStack::new`] refuses a list holding one.
+//! A skin uploads each joint's motion (matrix, translation and dual quaternion, as
+//! `SkinDeformer` computes them) and its weight grid reduced to every node's four largest weights
+//! (`GridWeights::top4`), which the kernel samples trilinearly as `Top4Weights` does on the CPU.
+//! Skins therefore need their weight fields ([`DeformEncoding::with_weights`]), and those must be
+//! grids.
 
 #[cfg(test)]
 mod tests;
@@ -21,7 +24,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Vec3};
 use sinew_core::deform::{Bend, Deformer};
 use sinew_core::deform::{
-    DeformerStack, Falloff, Ffd, Kelvinlet, KelvinletBrush, Normalization, Twist,
+    DeformerStack, Falloff, Ffd, Kelvinlet, KelvinletBrush, Normalization, SharedWeights, Skin,
+    SkinDeformer, SkinMode, Twist, WeightField,
 };
 use std::fmt::Write as _;
 use wgpu::util::DeviceExt;
@@ -59,11 +63,13 @@ pub enum DeformKind {
     KelvinletPinch = 5,
     /// Cubic free-form deformation ([`Ffd`]), Bernstein or clamped B-spline per axis.
     Ffd = 6,
+    /// Skinning over a skeleton (LBS or DQS) with each weight-grid node's four largest weights.
+    Skin = 7,
 }
 
 impl DeformKind {
     /// Every kind with its WGSL name (`DEFORM_<NAME>`).
-    pub const ALL: [(&'static str, DeformKind); 7] = [
+    pub const ALL: [(&'static str, DeformKind); 8] = [
         ("TWIST", DeformKind::Twist),
         ("BEND", DeformKind::Bend),
         ("KELVINLET_GRAB", DeformKind::KelvinletGrab),
@@ -71,12 +77,12 @@ impl DeformKind {
         ("KELVINLET_SCALE", DeformKind::KelvinletScale),
         ("KELVINLET_PINCH", DeformKind::KelvinletPinch),
         ("FFD", DeformKind::Ffd),
+        ("SKIN", DeformKind::Skin),
     ];
 
-    /// The kind a deformer is uploaded as, or `None` for kinds the GPU does not evaluate yet
-    /// (skins).
-    pub fn of(deformer: &Deformer) -> Option<Self> {
-        Some(match deformer {
+    /// The kind a deformer is uploaded as.
+    pub fn of(deformer: &Deformer) -> Self {
+        match deformer {
             Deformer::Twist(_) => Self::Twist,
             Deformer::Bend(_) => Self::Bend,
             Deformer::Kelvinlet(k) => match k.brush {
@@ -86,8 +92,8 @@ impl DeformKind {
                 KelvinletBrush::Pinch { .. } => Self::KelvinletPinch,
             },
             Deformer::Ffd(_) => Self::Ffd,
-            Deformer::Skin(_) => return None,
-        })
+            Deformer::Skin(_) => Self::Skin,
+        }
     }
 }
 
@@ -255,26 +261,62 @@ fn encode_ffd(d: &Ffd, data: &mut Vec<f32>) {
     }
 }
 
-impl DeformEncoding {
-    /// Validates `deformers` as [`DeformerStack::new`] does and flattens them.
-    ///
-    /// Fails on an invalid deformer (the message names `deformers[i].field`) and on a skin, which
-    /// the GPU does not evaluate yet.
-    pub fn new(deformers: &[Deformer]) -> Result<Self, GpuError> {
-        if let Some(index) = deformers
-            .iter()
-            .position(|d| matches!(d, Deformer::Skin(_)))
-        {
-            return Err(GpuError::Invalid(format!(
-                "deformers[{index}] is a skin: the GPU deformer kernel does not evaluate skins yet"
-            )));
+/// Skin: mode (0 LBS, 1 DQS), joint count, grid node counts, grid min, cell size; per joint its
+/// motion matrix (columns), translation, real and dual quaternion (xyzw); per node its four joints
+/// (as bits) and weights.
+fn encode_skin(d: &Skin, weights: &SharedWeights, data: &mut Vec<f32>) -> Result<(), GpuError> {
+    let grid = weights.grid().ok_or_else(|| {
+        GpuError::Invalid(
+            "a skin's weights must be a grid (GridWeights) for the GPU to sample them".into(),
+        )
+    })?;
+    let deformer =
+        SkinDeformer::new(d, grid).map_err(|e| GpuError::Invalid(format!("skin: {e}")))?;
+    push_u32(data, u32::from(d.mode == SkinMode::Dqs));
+    push_u32(data, d.joints.len() as u32);
+    for n in grid.dims() {
+        push_u32(data, n);
+    }
+    push_vec(data, grid.min());
+    push_vec(data, grid.cell_size());
+    for j in 0..d.joints.len() {
+        let (matrix, translation) = deformer.joint_transform(j);
+        let (real, dual) = deformer.joint_dual_quaternion(j);
+        data.extend_from_slice(&matrix.to_cols_array());
+        push_vec(data, translation);
+        data.extend_from_slice(&real.to_array());
+        data.extend_from_slice(&dual.to_array());
+    }
+    for (joints, node_weights) in grid.top4() {
+        for j in joints {
+            push_u32(data, j);
         }
-        DeformerStack::new(deformers, &[]).map_err(|e| GpuError::Invalid(e.to_string()))?;
+        data.extend_from_slice(&node_weights);
+    }
+    Ok(())
+}
+
+impl DeformEncoding {
+    /// Validates `deformers` as [`DeformerStack::new`] does and flattens them; fails on a skin,
+    /// which needs its weights ([`DeformEncoding::with_weights`]).
+    pub fn new(deformers: &[Deformer]) -> Result<Self, GpuError> {
+        Self::with_weights(deformers, &[])
+    }
+
+    /// Validates `deformers` with `weights` (one field per skin, in order) as
+    /// [`DeformerStack::new`] does and flattens them.
+    ///
+    /// Fails on an invalid deformer (the message names `deformers[i].field`), a skin without
+    /// weights, and a skin whose weights are not a grid.
+    pub fn with_weights(
+        deformers: &[Deformer],
+        weights: &[SharedWeights],
+    ) -> Result<Self, GpuError> {
+        DeformerStack::new(deformers, weights).map_err(|e| GpuError::Invalid(e.to_string()))?;
         let mut encoding = Self::default();
+        let mut skins = weights.iter();
         for deformer in deformers {
-            let Some(kind) = DeformKind::of(deformer) else {
-                unreachable!("skins were refused above");
-            };
+            let kind = DeformKind::of(deformer);
             let offset = u32::try_from(encoding.data.len())
                 .map_err(|_| GpuError::Invalid("too many deformer parameters".into()))?;
             encoding.layers.push(GpuLayer {
@@ -287,7 +329,12 @@ impl DeformEncoding {
                 Deformer::Bend(d) => encode_bend(d, data),
                 Deformer::Kelvinlet(d) => encode_kelvinlet(d, data),
                 Deformer::Ffd(d) => encode_ffd(d, data),
-                Deformer::Skin(_) => unreachable!("skins were refused above"),
+                Deformer::Skin(d) => {
+                    let w = skins
+                        .next()
+                        .ok_or_else(|| GpuError::Invalid("a skin has no weight field".into()))?;
+                    encode_skin(d, w, data)?;
+                }
             }
         }
         Ok(encoding)
@@ -305,10 +352,20 @@ pub struct GpuDeformStack {
 impl GpuDeformStack {
     /// Validates and uploads `deformers` (see [`DeformEncoding::new`]); `deformers[0]` acts first.
     pub fn new(context: &GpuContext, deformers: &[Deformer]) -> Result<Self, GpuError> {
+        Self::with_weights(context, deformers, &[])
+    }
+
+    /// Validates and uploads `deformers` with the skins' `weights` (see
+    /// [`DeformEncoding::with_weights`]).
+    pub fn with_weights(
+        context: &GpuContext,
+        deformers: &[Deformer],
+        weights: &[SharedWeights],
+    ) -> Result<Self, GpuError> {
         let DeformEncoding {
             mut layers,
             mut data,
-        } = DeformEncoding::new(deformers)?;
+        } = DeformEncoding::with_weights(deformers, weights)?;
         let layer_count = layers.len();
         // Bindings may not be empty: pad with one unused element.
         if layers.is_empty() {

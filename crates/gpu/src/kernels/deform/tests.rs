@@ -3,10 +3,10 @@
 //! them. Parity with the CPU runs on a device in `tests/deform_parity.rs`.
 
 use super::{DEFORM_LIB_WGSL, DeformEncoding, DeformKind, DeformParams, GpuLayer, prelude, source};
+use crate::kernels::testing::{RustLayout, assert_layouts_match, has_identifier};
 use crate::kernels::validate_wgsl;
 use glam::Vec3;
 use sinew_core::deform::{Deformer, Ffd, Skin, Twist};
-use crate::kernels::testing::{RustLayout, assert_layouts_match, has_identifier};
 use std::mem::{offset_of, size_of};
 
 #[test]
@@ -39,7 +39,10 @@ fn kernel_body_handles_every_kind() {
         .map(|(name, _)| format!("DEFORM_{name}"))
         .filter(|tag| !has_identifier(DEFORM_LIB_WGSL, tag))
         .collect();
-    assert!(missing.is_empty(), "deform_lib.wgsl never names {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "deform_lib.wgsl never names {missing:?}"
+    );
     assert!(!has_identifier(DEFORM_LIB_WGSL, "DEFORM_TWISTS"));
 }
 
@@ -102,16 +105,13 @@ fn encoding_lays_out_headers_and_parameters() {
 }
 
 #[test]
-fn encoding_refuses_skins_and_invalid_deformers() {
+fn encoding_refuses_skins_without_weights_and_invalid_deformers() {
     let error = DeformEncoding::new(&[
         Deformer::Twist(Twist::default()),
         Deformer::Skin(Skin::default()),
     ])
     .unwrap_err();
-    assert!(
-        error.to_string().contains("deformers[1] is a skin"),
-        "{error}"
-    );
+    assert!(error.to_string().contains("weight field"), "{error}");
     let bad = Twist {
         axis: Vec3::ZERO,
         ..Twist::default()

@@ -3,10 +3,10 @@
 
 use super::{EvalParams, source};
 use crate::kernels::SDF_WGSL;
+use crate::kernels::testing::{RustLayout, assert_layouts_match, has_identifier};
 use crate::kernels::{prelude, validate_wgsl};
 use crate::program::{GpuInstr, ProgramHeader};
 use sinew_core::ir::{MAX_STACK_DEPTH, Op};
-use crate::kernels::testing::{RustLayout, assert_layouts_match, has_identifier};
 use std::mem::{offset_of, size_of};
 
 #[test]
