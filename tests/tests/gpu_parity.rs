@@ -76,8 +76,16 @@ fn assert_parity(name: &str, method: Method, gpu_method: GpuMethod) {
     let context = context();
     let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
     let p = parity(&renderer, name, method, gpu_method);
-    assert!(p.mismatch <= 0.002, "{name}: hit/miss differs on {:.3} %", 100.0 * p.mismatch);
-    assert!(p.p99 <= 0.0005, "{name}: depth p99 {:.4} % of the diagonal", 100.0 * p.p99);
+    assert!(
+        p.mismatch <= 0.002,
+        "{name}: hit/miss differs on {:.3} %",
+        100.0 * p.mismatch
+    );
+    assert!(
+        p.p99 <= 0.0005,
+        "{name}: depth p99 {:.4} % of the diagonal",
+        100.0 * p.p99
+    );
     assert!(
         (p.evals_ratio - 1.0).abs() <= 0.05,
         "{name}: S evaluations GPU/CPU = {:.3}",
@@ -117,7 +125,11 @@ fn ffd_creature_matches_the_cpu() {
 #[test]
 fn nlst_plus_matches_the_cpu() {
     let settings = NlstSettings::plus();
-    assert_parity("twisted-bar", Method::Nlst(settings), GpuMethod::Nlst(settings));
+    assert_parity(
+        "twisted-bar",
+        Method::Nlst(settings),
+        GpuMethod::Nlst(settings),
+    );
 }
 
 #[test]
@@ -155,12 +167,26 @@ fn a_moved_brush_rebuilds_no_pipeline() {
     let brush = &mut scene.brushes[0];
     brush.transform.scale *= 1.2;
     let after = renderer.render(&scene, gpu, &curve, &[]).unwrap();
-    assert_eq!(renderer.pipelines_built(), built, "a parameter change rebuilt pipelines");
+    assert_eq!(
+        renderer.pipelines_built(),
+        built,
+        "a parameter change rebuilt pipelines"
+    );
     let hits = |r: &sinew_gpu::GpuRender| r.render.depth.iter().filter(|d| d.is_finite()).count();
     assert!(
         hits(&after) > hits(&before),
         "the bigger brush covers more pixels ({} → {})",
         hits(&before),
         hits(&after)
+    );
+}
+
+#[test]
+fn volume_matches_the_cpu() {
+    let settings = sinew_core::trace::volume::VolumeSettings::default();
+    assert_parity(
+        "creature-grab",
+        Method::Volume(settings),
+        GpuMethod::Volume(settings),
     );
 }

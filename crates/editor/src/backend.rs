@@ -25,8 +25,9 @@ pub fn gpu_method(method: Method) -> Result<GpuMethod, String> {
         Method::Nlst(settings) => Ok(GpuMethod::Nlst(settings)),
         Method::Naive => Ok(GpuMethod::Naive { step_scale: 1.0 }),
         Method::SmallStep { step_scale } => Ok(GpuMethod::Naive { step_scale }),
+        Method::Volume(settings) => Ok(GpuMethod::Volume(settings)),
         other => Err(format!(
-            "method {} runs on the CPU only (the GPU renders undeformed, naive, small-step, nlst and nlst-plus)",
+            "method {} runs on the CPU only (the GPU renders undeformed, naive, small-step, nlst, nlst-plus and volume)",
             other.name()
         )),
     }

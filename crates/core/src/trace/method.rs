@@ -171,16 +171,7 @@ pub fn render_scene(
             out.start_error = Some(stats.start_error);
         }
         Method::Volume(settings) => {
-            let mut hull = build_hull(&program, &curve.hull)?;
-            // The density reaches S = edge/2; the hull must hold all of it.
-            if !settings.fits_hull(&hull) {
-                hull = extract_isosurface(
-                    &program,
-                    curve.hull.resolution,
-                    hull.offset.max(0.5 * settings.edge) * 1.05,
-                )?;
-            }
-            hull.deform(&stack);
+            let hull = volume_hull(&program, &stack, curve, &settings)?;
             out.triangles = hull.triangle_count() as u64;
             out.triangles_before_subdivision = out.triangles;
             out.render = render_volume(&job, &stack, &hull, &settings, progress);
@@ -235,6 +226,27 @@ pub fn curved_hull(
         hull = subdivide(&hull, stack, &criterion).0;
     }
     Ok((hull, before))
+}
+
+/// The deformed hull volume mode marches inside: the hull of `program`, grown where needed so it
+/// holds the density's whole support `S < edge/2` ([`VolumeSettings::fits_hull`]), deformed by
+/// `stack` (not subdivided). The GPU renderer rasterizes the same hull.
+pub fn volume_hull(
+    program: &crate::ir::Program,
+    stack: &DeformerStack,
+    curve: &CurveOptions,
+    settings: &VolumeSettings,
+) -> Result<crate::hull::HullMesh, HullError> {
+    let mut hull = build_hull(program, &curve.hull)?;
+    if !settings.fits_hull(&hull) {
+        hull = extract_isosurface(
+            program,
+            curve.hull.resolution,
+            hull.offset.max(0.5 * settings.edge) * 1.05,
+        )?;
+    }
+    hull.deform(stack);
+    Ok(hull)
 }
 
 /// How far beyond the shape's surface a smooth union with a deformed-space edit can move the

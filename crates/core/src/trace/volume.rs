@@ -123,6 +123,11 @@ impl DensityField {
         self.from_distance(s, x_hat)
     }
 
+    /// The noise octaves the density is modulated by (empty without noise).
+    pub fn octaves(&self) -> &[Octave] {
+        &self.octaves
+    }
+
     /// The SDF value where the density starts (`edge/2`): none where `S` is larger.
     pub fn support_distance(&self) -> f32 {
         0.5 * self.settings.edge

@@ -11,6 +11,7 @@ use sinew_core::image::Termination;
 use sinew_core::ir::Program;
 use sinew_core::scene::Scene;
 use sinew_core::trace::nlst::NlstSettings;
+use sinew_core::trace::volume::VolumeSettings;
 
 use super::programs::PackedPrograms;
 
@@ -26,6 +27,8 @@ pub enum GpuMethod {
         /// Fraction of the safe step taken.
         step_scale: f32,
     },
+    /// Volume mode: the density ρ(x̂)/det J integrated along the curved rays.
+    Volume(VolumeSettings),
 }
 
 impl GpuMethod {
@@ -35,6 +38,7 @@ impl GpuMethod {
             GpuMethod::Nlst(_) => 0,
             GpuMethod::Naive { .. } => 1,
             GpuMethod::Undeformed => 2,
+            GpuMethod::Volume(_) => 3,
         }
     }
 

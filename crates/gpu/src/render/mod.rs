@@ -13,6 +13,8 @@
 //!    (or the naive one), evaluating S and the edits by interpreting the same flat programs the
 //!    CPU runs ([`PackedPrograms`]) and the deformers from the same plain data
 //!    ([`DeformEncoding`](crate::kernels::deform::DeformEncoding)).
+//!    Volume mode (`trace_volume`) integrates the density ρ(x̂)/det J along the same curved rays
+//!    and writes its pixels itself.
 //! 3. **Shading pass** (`shade`): the hit is shaded as on the CPU; colour, depth, counts and the
 //!    termination reason come back per pixel.
 //!
@@ -25,6 +27,7 @@ pub mod hull_pass;
 mod programs;
 #[cfg(test)]
 mod tests;
+mod volume;
 
 pub use frame::{Frame, GpuMethod, Hit, Pixel, termination_name, termination_prelude};
 pub use hull_pass::{HULL_LAYERS, HullBuffers, HullPass, RasterParams};
@@ -36,7 +39,7 @@ use crate::kernels::deform::{DeformEncoding, GpuLayer};
 use sinew_core::deform::{DeformerStack, SharedWeights};
 use sinew_core::image::{Render, Termination};
 use sinew_core::scene::Scene;
-use sinew_core::trace::method::{CurveOptions, curved_hull};
+use sinew_core::trace::method::{CurveOptions, curved_hull, volume_hull};
 use std::cell::Cell;
 use std::time::{Duration, Instant};
 
@@ -89,6 +92,7 @@ pub struct GpuRenderer<'a> {
     layout: wgpu::BindGroupLayout,
     trace_curved: wgpu::ComputePipeline,
     trace_undeformed: wgpu::ComputePipeline,
+    trace_volume: wgpu::ComputePipeline,
     shade: wgpu::ComputePipeline,
     pipelines_built: Cell<u32>,
 }
@@ -146,6 +150,7 @@ impl<'a> GpuRenderer<'a> {
                     ),
                     entry(6, storage(false)),
                     entry(7, storage(false)),
+                    entry(8, storage(true)),
                 ],
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -166,24 +171,26 @@ impl<'a> GpuRenderer<'a> {
             let pipelines = [
                 pipeline("trace_curved"),
                 pipeline("trace_undeformed"),
+                pipeline("trace_volume"),
                 pipeline("shade"),
             ];
             (layout, pipelines)
         })?;
-        let [trace_curved, trace_undeformed, shade] = pipeline;
+        let [trace_curved, trace_undeformed, trace_volume, shade] = pipeline;
         Ok(Self {
             context,
             hull_pass,
             layout,
             trace_curved,
             trace_undeformed,
+            trace_volume,
             shade,
-            pipelines_built: Cell::new(5),
+            pipelines_built: Cell::new(6),
         })
     }
 
-    /// Pipelines built so far (five at creation: hull entries and exits, the two trace passes and
-    /// the shading pass). Rendering never builds more, whatever the scene.
+    /// Pipelines built so far (six at creation: hull entries and exits, the three trace passes
+    /// and the shading pass). Rendering never builds more, whatever the scene.
     pub fn pipelines_built(&self) -> u32 {
         self.pipelines_built.get()
     }
@@ -217,12 +224,28 @@ impl<'a> GpuRenderer<'a> {
         let encoding = DeformEncoding::with_weights(deformers, weights)?;
         let (hull, triangles_before) = if method.uses_hull() {
             let stack = DeformerStack::new(deformers, weights).map_err(|e| invalid(&e))?;
-            let (hull, before) =
-                curved_hull(scene, &programs.base, &stack, curve).map_err(|e| invalid(&e))?;
+            let (hull, before) = match method {
+                GpuMethod::Volume(settings) => {
+                    let hull = volume_hull(&programs.base, &stack, curve, &settings)
+                        .map_err(|e| invalid(&e))?;
+                    let count = hull.triangle_count() as u64;
+                    (hull, count)
+                }
+                _ => curved_hull(scene, &programs.base, &stack, curve).map_err(|e| invalid(&e))?,
+            };
             (Some(hull), before)
         } else {
             (None, 0)
         };
+        let mut volume_data = match method {
+            GpuMethod::Volume(settings) => {
+                volume::encode_volume(&settings, &programs.base, &scene.light)
+            }
+            _ => Vec::new(),
+        };
+        if volume_data.is_empty() {
+            volume_data.push(0.0);
+        }
         let (w, h) = (scene.render.width, scene.render.height);
         let context = self.context;
         let device = &context.device;
@@ -392,6 +415,16 @@ impl<'a> GpuRenderer<'a> {
                 binding: 7,
                 resource: hits.as_entire_binding(),
             });
+            let volume_buffer = buffer_with(
+                context,
+                "sinew volume",
+                bytemuck::cast_slice(&volume_data),
+                storage_use,
+            );
+            entries.push(wgpu::BindGroupEntry {
+                binding: 8,
+                resource: volume_buffer.as_entire_binding(),
+            });
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sinew nlst"),
                 layout: &self.layout,
@@ -403,12 +436,13 @@ impl<'a> GpuRenderer<'a> {
                     timestamp_writes: None,
                 });
                 pass.set_bind_group(0, &bind_group, &[]);
-                let trace = if method.uses_hull() {
-                    &self.trace_curved
-                } else {
-                    &self.trace_undeformed
+                // Volume mode writes its pixels itself; the others trace, then shade.
+                let passes: &[&wgpu::ComputePipeline] = match method {
+                    GpuMethod::Volume(_) => &[&self.trace_volume],
+                    GpuMethod::Undeformed => &[&self.trace_undeformed, &self.shade],
+                    _ => &[&self.trace_curved, &self.shade],
                 };
-                for pipeline in [trace, &self.shade] {
+                for pipeline in passes {
                     pass.set_pipeline(pipeline);
                     pass.dispatch_workgroups(w.div_ceil(TILE), h.div_ceil(TILE), 1);
                 }

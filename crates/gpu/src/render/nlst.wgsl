@@ -63,6 +63,7 @@ struct Pixel {
 const METHOD_NLST: u32 = 0u;
 const METHOD_NAIVE: u32 = 1u;
 const METHOD_UNDEFORMED: u32 = 2u;
+const METHOD_VOLUME: u32 = 3u;
 
 // The value standing for "no deformed shape here" in the edits' input (as the CPU's ABSENT).
 const ABSENT: f32 = 1e30;
@@ -78,6 +79,11 @@ const ABSENT: f32 = 1e30;
 @group(0) @binding(6) var<storage, read_write> pixels: array<Pixel>;
 // What the trace pass hands the shading pass, per pixel.
 @group(0) @binding(7) var<storage, read_write> hits: array<Hit>;
+
+// Volume mode's constants: density, edge, σ-step (scene units), max steps (bits), Lipschitz bound
+// of S, emitted light (3), noise amplitude, octave count (bits), then 14 per octave: amplitude,
+// frequency, rotation columns (9), phase (3). Written by `crates/gpu/src/render/volume.rs`.
+@group(0) @binding(8) var<storage, read> volume: array<f32>;
 
 struct Hit {
     // xyz: the undeformed hit point; w: t (negative where nothing was hit).
@@ -944,4 +950,183 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let color = albedo * (key + sky + bounce) + frame.light_color.xyz * specular
         + frame.sky.xyz * fresnel * 0.2 * ao;
     pixels[index] = Pixel(vec4<f32>(color, t_hit), vec4<u32>(hit.state.y, shading_evals, TERM_HIT, deformer_evals));
+}
+
+// ---- volume mode (`trace::volume`) ----
+
+fn volume_u(i: u32) -> u32 {
+    return bitcast<u32>(volume[i]);
+}
+
+// `DensityField::from_distance`: the density given S = `s` at `x_hat`.
+fn density_from_distance(s: f32, x_hat: vec3<f32>) -> f32 {
+    let ramp = clamp(0.5 - s / volume[1], 0.0, 1.0);
+    if ramp == 0.0 {
+        return 0.0;
+    }
+    var noise = 0.0;
+    let count = volume_u(9u);
+    for (var k = 0u; k < count; k++) {
+        let o = 10u + 14u * k;
+        let rotation = mat3x3<f32>(
+            vec3<f32>(volume[o + 2u], volume[o + 3u], volume[o + 4u]),
+            vec3<f32>(volume[o + 5u], volume[o + 6u], volume[o + 7u]),
+            vec3<f32>(volume[o + 8u], volume[o + 9u], volume[o + 10u]),
+        );
+        let q = rotation * x_hat * volume[o + 1u] + vec3<f32>(volume[o + 11u], volume[o + 12u], volume[o + 13u]);
+        noise += volume[o] * sin(q.x) * sin(q.y) * sin(q.z);
+    }
+    return volume[0] * ramp * max(1.0 + volume[8] * noise, 0.0);
+}
+
+struct VelocityDet {
+    ok: bool,
+    u: vec3<f32>,
+    dt: f32,
+    det: f32,
+}
+
+// `velocity_det`: (v/|v|, 1/|v|, det J) with v = J⁻¹ω; not ok on fold-over.
+fn velocity_det(x: vec3<f32>, dir: vec3<f32>) -> VelocityDet {
+    let j = stack(x).jacobian;
+    let det = det3(j);
+    if !(finite1(det) && det > 0.0) {
+        return VelocityDet(false, vec3<f32>(0.0), 0.0, 0.0);
+    }
+    let v = inverse3(j) * dir;
+    let speed = len3(v);
+    if !(finite1(speed) && speed > 0.0) {
+        return VelocityDet(false, vec3<f32>(0.0), 0.0, 0.0);
+    }
+    return VelocityDet(true, v / speed, 1.0 / speed, det);
+}
+
+// Volume mode: the density ρ(x̂)/det J integrated (emission–absorption) along the curved rays of
+// every hull interval (`render_volume`, `march_ray`, `march_interval`). The CPU samples a step's
+// end point inside the step; here the sample at the top of the next iteration completes the
+// step, so one call evaluates S and J per iteration (the same samples in the same order).
+@compute @workgroup_size(8, 8)
+fn trace_volume(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    let j = id.y;
+    if i >= frame.size.x || j >= frame.size.y {
+        return;
+    }
+    let index = j * frame.size.x + i;
+    let origin = frame.eye.xyz;
+    let dir = ray_direction(i, j);
+    let intervals = hull_intervals(i, j);
+    let step = volume[2];
+    let max_steps = volume_u(3u);
+    let lipschitz = volume[4];
+    let emit = vec3<f32>(volume[5], volume[6], volume[7]);
+    let support = 0.5 * volume[1];
+    var color = vec3<f32>(0.0);
+    var transmittance = 1.0;
+    var depth = -1.0;
+    var evals = 0u;
+    for (var s = 0u; s < intervals.count; s++) {
+        let t_start = intervals.start[s];
+        let t_end = intervals.end[s];
+        // One Newton inversion of the ray's point at t_start: from the interpolated entry point,
+        // or from the eye when the eye is inside (where failure skips the interval).
+        var guess = origin;
+        if intervals.has_entry[s] {
+            guess = intervals.point[s];
+        }
+        let inv = invert(origin + dir * t_start, guess);
+        if !intervals.has_entry[s] && !inv.ok {
+            continue;
+        }
+        var x = select(guess, inv.x, inv.ok);
+        var t = t_start;
+        var have_here = false;
+        var here_s = 0.0;
+        var here_albedo = vec3<f32>(0.0);
+        var here_u = vec3<f32>(0.0);
+        var here_det = 1.0;
+        // The step whose end point the next sample completes: its start's density and colour,
+        // its length in t and its start t.
+        var pending = false;
+        var a_density = 0.0;
+        var a_color = vec3<f32>(0.0);
+        var pending_dt = 0.0;
+        var pending_t = 0.0;
+        var folded = false;
+        for (var k = 0u; k < max_steps + 1u; k++) {
+            if !pending && (t >= t_end || transmittance < 1e-4) {
+                break;
+            }
+            if !have_here {
+                let v = velocity_det(x, dir);
+                if !v.ok {
+                    folded = true;
+                    break;
+                }
+                let sample = eval_base(x);
+                evals += 1u;
+                here_s = sample.x;
+                here_albedo = sample.yzw;
+                here_u = v.u;
+                here_det = v.det;
+                have_here = true;
+            }
+            if pending {
+                // `accumulate`: trapezoid-averaged density and colour over the step.
+                pending = false;
+                let b_density = density_from_distance(here_s, x) / here_det;
+                let b_color = here_albedo * emit;
+                let tau = 0.5 * (a_density + b_density) * pending_dt;
+                if tau > 0.0 {
+                    var weight = 0.5;
+                    if a_density + b_density > 0.0 {
+                        weight = b_density / (a_density + b_density);
+                    }
+                    let c = mix(a_color, b_color, weight);
+                    let t0 = transmittance;
+                    let t1 = t0 * exp(-tau);
+                    color += c * (t0 - t1);
+                    if depth < 0.0 && t1 < 0.5 {
+                        let f = clamp(log(2.0 * t0) / tau, 0.0, 1.0);
+                        depth = pending_t + f * pending_dt;
+                    }
+                    transmittance = t1;
+                }
+                if t >= t_end || transmittance < 1e-4 {
+                    break;
+                }
+            }
+            let skip = (here_s - support) / lipschitz;
+            var h = step;
+            if skip > step {
+                h = skip;
+            }
+            let mid = velocity_det(x + here_u * (0.5 * h), dir);
+            if !mid.ok {
+                folded = true;
+                break;
+            }
+            let x_next = x + mid.u * h;
+            let dt = min(mid.dt * h, max(t_end - t, 0.0));
+            if skip <= step {
+                pending = true;
+                a_density = density_from_distance(here_s, x) / here_det;
+                a_color = here_albedo * emit;
+                pending_dt = dt;
+                pending_t = t;
+            }
+            x = x_next;
+            t += dt;
+            have_here = false;
+        }
+        if transmittance < 1e-4 {
+            break;
+        }
+    }
+    let out = color + background(dir) * transmittance;
+    var termination = TERM_MISS;
+    if depth >= 0.0 {
+        termination = TERM_HIT;
+    }
+    pixels[index] = Pixel(vec4<f32>(out, depth), vec4<u32>(evals, 0u, termination, 0u));
 }
