@@ -190,3 +190,53 @@ fn volume_matches_the_cpu() {
         GpuMethod::Volume(settings),
     );
 }
+
+#[test]
+fn the_cli_renders_on_the_gpu_and_reports_its_counts() {
+    let dir = std::env::temp_dir().join(format!("sinew-gpu-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/deformed/bent-bar.ron");
+    let (out, stats) = (dir.join("bar.png"), dir.join("stats.json"));
+    let arg = |p: &Path| p.to_str().unwrap().to_owned();
+    sinew_editor::run([
+        "sinew".to_owned(),
+        "render".into(),
+        arg(&scene),
+        "--backend".into(),
+        "gpu".into(),
+        "--width".into(),
+        "48".into(),
+        "--height".into(),
+        "32".into(),
+        "--out".into(),
+        arg(&out),
+        "--stats".into(),
+        arg(&stats),
+    ])
+    .unwrap_or_else(|e| panic!("{e:#}"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["backend"], "gpu", "{json}");
+    assert!(
+        json["adapter"].as_str().is_some_and(|a| !a.is_empty()),
+        "{json}"
+    );
+    assert_eq!(json["width"], 48, "{json}");
+    assert!(json["deformer_evals_total"].as_u64().unwrap() > 0, "{json}");
+    assert!(image::open(&out).unwrap().width() == 48);
+    // A method the GPU does not run is a clear error with --backend gpu.
+    let error = sinew_editor::run([
+        "sinew".to_owned(),
+        "render".into(),
+        arg(&scene),
+        "--backend".into(),
+        "gpu".into(),
+        "--method".into(),
+        "mesh".into(),
+        "--out".into(),
+        arg(&out),
+    ])
+    .unwrap_err();
+    assert!(format!("{error:#}").contains("CPU only"), "{error:#}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -116,7 +116,11 @@ fn creature_weights_are_bounded_partitioned_and_peak_on_their_bones() {
         let (a, b) = (weights_at(&grid, *p), weights_at(&top, *p));
         let sum: f32 = b.iter().sum();
         assert!((sum - 1.0).abs() < 1e-4, "top-4 sum {sum}");
-        worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(worst, f32::max);
+        worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(worst, f32::max);
     }
     assert!(worst < 0.05, "top-4 weights differ by {worst}");
 }
@@ -148,7 +152,11 @@ fn posed_arm_with_bbw_weights_matches_ground_truth() {
     );
     let hits = truth.render.depth.iter().filter(|d| d.is_finite()).count();
     assert!(hits > 500, "the ground truth sees only {hits} hit pixels");
-    assert!(score.mismatch_pct <= 0.5, "mismatch {} %", score.mismatch_pct);
+    assert!(
+        score.mismatch_pct <= 0.5,
+        "mismatch {} %",
+        score.mismatch_pct
+    );
     assert!(
         score.depth_p99_rel <= 0.001,
         "p99 {} % of the diagonal",
@@ -189,7 +197,10 @@ fn creature_clips_pose_the_skeleton() {
     let rest = load("assets/scenes/creature.ron");
     let names: Vec<&str> = skin(&rest).clips.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, ["walk", "tail wag"]);
-    assert!(skin(&rest).is_at_rest(), "the creature's rest pose must be its authored shape");
+    assert!(
+        skin(&rest).is_at_rest(),
+        "the creature's rest pose must be its authored shape"
+    );
     let mut wag = rest.clone();
     pose_scene(&mut wag, Some("tail wag"), 0.5).unwrap();
     let (before, after) = (skin(&rest), skin(&wag));
@@ -200,7 +211,10 @@ fn creature_clips_pose_the_skeleton() {
     let e = pose_scene(&mut rest.clone(), Some("run"), 0.0)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("no clip named \"run\"") && e.contains("\"walk\""), "{e}");
+    assert!(
+        e.contains("no clip named \"run\"") && e.contains("\"walk\""),
+        "{e}"
+    );
 }
 
 /// `sinew render --frames 0..2` writes three numbered PNGs through the weight cache.
@@ -235,10 +249,19 @@ fn cli_writes_a_numbered_frame_sequence() {
     let e = err(&["--frame", "1", "--time", "0.5"]);
     assert!(e.contains("cannot be used with"), "{e}");
     let arm = asset("assets/scenes/arm.ron");
-    let e = sinew_editor::run(["sinew".as_ref(), "render".as_ref(), arm.as_os_str(), "--frame".as_ref(), "2".as_ref()] as [&std::ffi::OsStr; 5])
-        .unwrap_err();
+    let e = sinew_editor::run([
+        "sinew".as_ref(),
+        "render".as_ref(),
+        arm.as_os_str(),
+        "--frame".as_ref(),
+        "2".as_ref(),
+    ] as [&std::ffi::OsStr; 5])
+    .unwrap_err();
     let e = format!("{e:#}");
-    assert!(e.contains("arm.ron") && e.contains("no skeleton to pose"), "{e}");
+    assert!(
+        e.contains("arm.ron") && e.contains("no skeleton to pose"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -276,10 +299,14 @@ fn tail_to_head_pose_is_locally_invertible_but_not_one_to_one() {
     }
     eprintln!("tail to head: smallest det J {worst} at {worst_at} over {inside} interior samples");
     assert!(worst > 0.0, "det J = {worst} at {worst_at}: the pose folds");
-    // The tail's tip and the head meet.
+    // The tail's tip lands on the head (its snout).
     let skin = skin(&scene);
     let positions = rest_positions(skin);
-    let tip = positions[8];
+    let tip = positions[skin
+        .joints
+        .iter()
+        .position(|j| j.name == "tail 7")
+        .expect("a tail tip")];
     let head = |p: Vec3| stack.eval(p).position;
     let landed = head(tip);
     let mut nearest = f32::INFINITY;
@@ -302,14 +329,17 @@ fn tail_to_head_pose_is_locally_invertible_but_not_one_to_one() {
 #[test]
 fn the_skeleton_example_in_the_format_document_loads() {
     let doc = std::fs::read_to_string(asset("docs/scene-format.md")).unwrap();
-    let section = &doc[doc.find("## Skeleton and clips").expect("the skeleton section")..];
+    let section = &doc[doc
+        .find("## Skeleton and clips")
+        .expect("the skeleton section")..];
     let start = section.find("```ron\n").expect("a ron example") + 7;
     let end = start + section[start..].find("```").unwrap();
     let text = format!(
         "Scene(version: 1, brushes: [Brush(shape: Capsule(a: (0.0, 0.0, 0.0), b: (2.0, 0.0, 0.0), radius: 0.3))], deformers: [{}])",
         &section[start..end]
     );
-    let mut scene = Scene::from_ron(&text, "docs/scene-format.md").unwrap_or_else(|e| panic!("{e}"));
+    let mut scene =
+        Scene::from_ron(&text, "docs/scene-format.md").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(skin(&scene).weights.resolution, 48);
     pose_scene(&mut scene, Some("wave"), 0.5).unwrap();
     assert!(!skin(&scene).is_at_rest());

@@ -1,6 +1,6 @@
-//! Bounded biharmonic weights for ten bones on 48-cell grids (the rigging issue's target:
+//! Bounded biharmonic weights for ten bones (the rigging issue asks for a 48³ grid in
 //! seconds on this machine): a helical chain of capsules (48 cells along the longest axis), a
-//! ball holding a ten-bone chain (a full 48³ grid, most of it inside the shape), and the default
+//! ball holding a ten-bone chain (a full 24³ grid, half of it inside the shape), and the default
 //! creature at its authored resolution. Prints each solver report (active nodes, iterations per
 //! bone) once before timing.
 
@@ -38,11 +38,16 @@ fn chain(points: &[Vec3]) -> Skin {
     }
 }
 
-/// A ball of radius 3 with a ten-joint zig-zag chain inside: the grid is 48 cells on every axis
-/// and about half its nodes are active.
+/// A ball of radius 3 with a ten-joint zig-zag chain inside, on a 24-cell grid on every axis
+/// with about half its nodes active: the worst case for the sparse Cholesky factorization (a
+/// compact solid has large separators). At 48³ one solve takes tens of minutes on this machine
+/// (see docs/rigging.md), too long for a benchmark.
 fn bench_ball(c: &mut Criterion) {
-    let program = compile_brushes(&[Brush::new(Shape::Sphere { radius: 3.0 })], &FieldPath::root())
-        .expect("the ball compiles");
+    let program = compile_brushes(
+        &[Brush::new(Shape::Sphere { radius: 3.0 })],
+        &FieldPath::root(),
+    )
+    .expect("the ball compiles");
     let points: Vec<Vec3> = (0..10)
         .map(|i| {
             let t = i as f32 / 9.0;
@@ -52,7 +57,7 @@ fn bench_ball(c: &mut Criterion) {
         .collect();
     let skin = chain(&points);
     let settings = BbwSettings {
-        resolution: 48,
+        resolution: 24,
         ..BbwSettings::default()
     };
     let start = Instant::now();
@@ -65,7 +70,7 @@ fn bench_ball(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(30))
         .warm_up_time(Duration::from_secs(1));
-    group.bench_function("ball_48_cubed_10_bones", |b| {
+    group.bench_function("ball_24_cubed_10_bones", |b| {
         b.iter(|| solve_bbw(&program, &skin, &settings, &mut |_| {}).expect("BBW solves"))
     });
     group.finish();
@@ -83,7 +88,10 @@ fn bench_creature(c: &mut Criterion) {
     let report = solve_bbw(&program, skin, &settings, &mut |_| {})
         .expect("BBW solves")
         .report;
-    println!("creature: {:.1} s, {report:?}", start.elapsed().as_secs_f64());
+    println!(
+        "creature: {:.1} s, {report:?}",
+        start.elapsed().as_secs_f64()
+    );
     let mut group = c.benchmark_group("bbw");
     group
         .sample_size(10)

@@ -63,6 +63,21 @@ fn weight_slice(scene: &Scene, weights: &GridWeights, joint: usize, at: Vec3) ->
     rgb
 }
 
+/// A posed render: scene name, picture name, and the clip and time that pose it (none: the
+/// file's own pose).
+type Posed = (&'static str, &'static str, Option<(&'static str, f32)>);
+
+/// The curved methods' options: the tail-to-head pose needs a hull of 64 cells, since at the
+/// default 32 the tail's thin tip (radius 0.08) falls between hull cells and the deformed hull
+/// misses the tail's arch (see docs/rigging.md).
+fn curve_options(name: &str) -> CurveOptions {
+    let mut options = CurveOptions::default();
+    if name == "creature-tail-to-head" {
+        options.hull.resolution = 64;
+    }
+    options
+}
+
 fn save(path: &Path, w: u32, h: u32, rgb: &[u8]) -> anyhow::Result<()> {
     image::save_buffer(path, rgb, w, h, image::ExtendedColorType::Rgb8)?;
     println!("wrote {}", path.display());
@@ -88,10 +103,14 @@ fn main() -> anyhow::Result<()> {
     for (j, joint) in skin.joints.iter().enumerate() {
         let rgb = weight_slice(&scene, &solution.weights, j, positions[j]);
         let name = joint.name.replace(' ', "-");
-        save(&out.join(format!("weight-{j:02}-{name}.png")), WIDTH, HEIGHT, &rgb)?;
+        save(
+            &out.join(format!("weight-{j:02}-{name}.png")),
+            WIDTH,
+            HEIGHT,
+            &rgb,
+        )?;
     }
-    let weights = sinew_editor::weights_for("creature");
-    let poses: [(&str, &str, Option<(&str, f32)>); 3] = [
+    let poses: [Posed; 3] = [
         ("creature", "walk", Some(("walk", 0.25))),
         ("creature", "tail-wag", Some(("tail wag", 0.5))),
         ("creature-tail-to-head", "tail-to-head", None),
@@ -103,13 +122,14 @@ fn main() -> anyhow::Result<()> {
             Path::new("assets/deformed").join(format!("{name}.ron"))
         };
         let mut scene = Scene::load(&path)?;
+        let weights = sinew_editor::weights_for(name);
         if let Some((clip, time)) = clip {
             pose_scene(&mut scene, Some(clip), time)?;
         }
         scene.render.width = 192;
         scene.render.height = 192;
         let method = Method::Nlst(NlstSettings::default());
-        let r = render_scene(&scene, method, &CurveOptions::default(), &weights, &|_| {})?;
+        let r = render_scene(&scene, method, &curve_options(name), &weights, &|_| {})?;
         save(
             &out.join(format!("posed-{picture}.png")),
             192,
@@ -117,5 +137,47 @@ fn main() -> anyhow::Result<()> {
             &r.render.to_srgb8(),
         )?;
     }
+    compare_tail_to_head(&sinew_editor::weights_for("creature-tail-to-head"))?;
+    Ok(())
+}
+
+/// Prints how `nlst` and `mesh` compare with `ground-truth` on the tail-to-head pose at 96×96
+/// (the accuracy tests' hit threshold), and what each method reports failing.
+fn compare_tail_to_head(weights: &[sinew_core::deform::SharedWeights]) -> anyhow::Result<()> {
+    let mut scene = Scene::load(Path::new("assets/deformed/creature-tail-to-head.ron"))?;
+    scene.render.width = 96;
+    scene.render.height = 96;
+    scene.render.hit_threshold = 0.005;
+    scene.render.max_iterations = 1024;
+    let diagonal = scene.compile()?.bounds.size().length() as f64;
+    let curve = curve_options("creature-tail-to-head");
+    let render = |method: Method| {
+        let start = Instant::now();
+        let r = render_scene(&scene, method, &curve, weights, &|_| {});
+        r.map(|r| (r, start.elapsed().as_secs_f64()))
+    };
+    let (truth, truth_s) = render(Method::GroundTruth)?;
+    println!(
+        "tail to head, 96 px: ground truth {truth_s:.1} s, {} inverse failures",
+        truth.inverse_failures
+    );
+    let (mesh, mesh_s) = render(Method::Mesh { resolution: 128 })?;
+    let (nlst, nlst_s) = render(Method::Nlst(NlstSettings::default()))?;
+    for (name, r, secs) in [("mesh", &mesh, mesh_s), ("nlst", &nlst, nlst_s)] {
+        let score = sinew_editor::accuracy_against(diagonal, r, &truth);
+        println!(
+            "  {name}: {secs:.1} s; against the ground truth: mismatch {:.2} %, p99 {:.3} % of the diagonal; {} fold-over pixels; {:.2} S evals/pixel",
+            score.mismatch_pct,
+            score.depth_p99_rel * 100.0,
+            r.fold_over_pixels,
+            r.render.stats("", 0.0).sdf_evals_per_pixel_mean
+        );
+    }
+    let score = sinew_editor::accuracy_against(diagonal, &nlst, &mesh);
+    println!(
+        "  nlst against mesh: mismatch {:.2} %, p99 {:.3} % of the diagonal",
+        score.mismatch_pct,
+        score.depth_p99_rel * 100.0
+    );
     Ok(())
 }

@@ -1,16 +1,21 @@
 //! `sinew render --backend`: the CPU reference or the GPU renderer (`sinew-gpu`), and `auto`,
-//! which takes the GPU when an adapter exists and the method runs there.
+//! which takes the GPU when a hardware adapter exists and the method runs there (a software
+//! adapter such as lavapipe's llvmpipe is far slower than the CPU path, so `auto` skips it).
+//!
+//! [`open`] decides once per command (and says on stderr which adapter it uses, or why it falls
+//! back to the CPU); [`render`] then draws each frame with the renderer it opened, so a frame
+//! sequence builds the GPU pipelines once.
 
 use anyhow::{Context, Result};
 use sinew_core::deform::SharedWeights;
 use sinew_core::scene::Scene;
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
+use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
 use sinew_gpu::{GpuContext, GpuMethod, GpuRenderer};
 
 /// Where a render runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
-    /// The GPU when an adapter exists and the method runs there, else the CPU.
+    /// The GPU when a hardware adapter exists and the method runs there, else the CPU.
     Auto,
     /// The GPU renderer; an error when there is no adapter or the method does not run there.
     Gpu,
@@ -33,59 +38,77 @@ pub fn gpu_method(method: Method) -> Result<GpuMethod, String> {
     }
 }
 
-/// A render made on the GPU, as the CPU path reports it, and the adapter that made it.
-pub struct GpuOutcome {
-    /// The render with the CPU path's bookkeeping.
-    pub result: MethodRender,
-    /// The adapter's name.
-    pub adapter: String,
+/// Opens the GPU when `backend` asks for it and `method` runs there: `Ok(None)` means render on
+/// the CPU (with `auto`, after saying why on stderr).
+pub fn open(backend: Backend, method: Method) -> Result<Option<GpuContext>> {
+    if backend == Backend::Cpu {
+        return Ok(None);
+    }
+    if let Err(why) = gpu_method(method) {
+        if backend == Backend::Auto {
+            eprintln!("rendering on the CPU: {why}");
+            return Ok(None);
+        }
+        anyhow::bail!("--backend gpu: {why}");
+    }
+    match GpuContext::new() {
+        Ok(context) if backend == Backend::Auto && context.is_software() => {
+            eprintln!(
+                "rendering on the CPU: the only GPU adapter, {}, is a software rasterizer and slower \
+                 than the CPU path (--backend gpu uses it anyway)",
+                context.adapter_name()
+            );
+            Ok(None)
+        }
+        Ok(context) => {
+            eprintln!("rendering on the GPU: {}", context.adapter_name());
+            Ok(Some(context))
+        }
+        Err(e) if backend == Backend::Auto => {
+            eprintln!("rendering on the CPU: {e}");
+            Ok(None)
+        }
+        Err(e) => Err(e).context("--backend gpu"),
+    }
 }
 
-/// Renders `scene` with `method` on the GPU when `backend` allows it; `Ok(None)` means the CPU
-/// should render (with `auto`, after saying why on stderr).
-pub fn try_gpu(
-    backend: Backend,
+/// Builds the GPU renderer on `context`.
+pub fn renderer(context: &GpuContext) -> Result<GpuRenderer<'_>> {
+    GpuRenderer::new(context).context("could not set up the GPU renderer")
+}
+
+/// Renders `scene` with `method` on `gpu` when given, else on the CPU (`progress` gets the rows
+/// finished; the GPU reports none until the frame is done).
+pub fn render(
+    gpu: Option<&GpuRenderer<'_>>,
     scene: &Scene,
     method: Method,
     curve: &CurveOptions,
     weights: &[SharedWeights],
-) -> Result<Option<GpuOutcome>> {
-    if backend == Backend::Cpu {
-        return Ok(None);
-    }
-    let gpu = match gpu_method(method) {
-        Ok(gpu) => gpu,
-        Err(why) if backend == Backend::Auto => {
-            eprintln!("rendering on the CPU: {why}");
-            return Ok(None);
-        }
-        Err(why) => anyhow::bail!("--backend gpu: {why}"),
+    progress: &(dyn Fn(u32) + Sync),
+) -> Result<MethodRender> {
+    let Some(renderer) = gpu else {
+        return Ok(render_scene(scene, method, curve, weights, progress)?);
     };
-    let context = match GpuContext::new() {
-        Ok(context) => context,
-        Err(e) if backend == Backend::Auto => {
-            eprintln!("rendering on the CPU: {e}");
-            return Ok(None);
-        }
-        Err(e) => return Err(e).context("--backend gpu"),
-    };
-    let adapter = context.adapter_name();
-    eprintln!("rendering on the GPU: {adapter}");
-    let renderer = GpuRenderer::new(&context).context("could not set up the GPU renderer")?;
+    let gpu_method = gpu_method(method).map_err(anyhow::Error::msg)?;
     let frame = renderer
-        .render(scene, gpu, curve, weights)
-        .with_context(|| format!("could not render on the GPU ({adapter})"))?;
-    Ok(Some(GpuOutcome {
-        result: MethodRender {
-            render: frame.render,
-            method,
-            deformer_evals_total: frame.deformer_evals_total,
-            triangles_before_subdivision: frame.triangles_before_subdivision,
-            triangles: frame.triangles,
-            fold_over_pixels: 0,
-            inverse_failures: 0,
-            start_error: None,
-        },
-        adapter,
-    }))
+        .render(scene, gpu_method, curve, weights)
+        .with_context(|| format!("on the GPU ({})", renderer.adapter_name()))?;
+    progress(scene.render.height);
+    let fold_over_pixels = frame
+        .render
+        .termination
+        .iter()
+        .filter(|&&t| t == sinew_core::image::Termination::FoldOver)
+        .count() as u64;
+    Ok(MethodRender {
+        render: frame.render,
+        method,
+        deformer_evals_total: frame.deformer_evals_total,
+        triangles_before_subdivision: frame.triangles_before_subdivision,
+        triangles: frame.triangles,
+        fold_over_pixels,
+        inverse_failures: 0,
+        start_error: None,
+    })
 }

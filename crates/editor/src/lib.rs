@@ -1,6 +1,7 @@
 //! The `sinew` command line (and, later, the eframe editor), as a library so end-to-end tests
 //! can drive exactly what the binary runs.
 
+mod backend;
 mod eval;
 mod export_cmd;
 mod heatmap;

@@ -4,6 +4,7 @@
 
 mod animation;
 
+use crate::backend::{self, Backend};
 use crate::heatmap;
 use animation::{FrameRange, frame_file_name, pose};
 use anyhow::{Context, Result};
@@ -12,7 +13,7 @@ use sinew_core::deform::{Deformer, SharedWeights};
 use sinew_core::hull::HullSettings;
 use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::{Scene, check_resolution};
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
+use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_core::trace::volume::VolumeSettings;
 use sinew_core::validate::FieldPath;
@@ -73,6 +74,10 @@ pub struct RenderArgs {
     /// How to draw the (deformed) shape.
     #[arg(long, value_enum, default_value = "auto")]
     method: MethodName,
+    /// Where to render: `gpu`, `cpu`, or `auto` (the GPU when a hardware adapter exists and the
+    /// method runs there; a software adapter such as llvmpipe is slower than the CPU path).
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: Backend,
     /// Step scale of `small-step`, in (0, 1].
     #[arg(long, default_value_t = 0.25)]
     step_scale: f32,
@@ -188,10 +193,17 @@ fn delayed_bar(len: u64, template: &str) -> ProgressBar {
 /// The weight fields of the scene's skins, from the cache or computed (with a progress bar when
 /// that takes over a second).
 fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
-    if !scene.deformers.iter().any(|d| matches!(d, Deformer::Skin(_))) {
+    if !scene
+        .deformers
+        .iter()
+        .any(|d| matches!(d, Deformer::Skin(_)))
+    {
         return Ok(Vec::new());
     }
-    let bar = delayed_bar(1000, "{spinner} skinning weights [{bar:40}] {percent} %, {eta} left");
+    let bar = delayed_bar(
+        1000,
+        "{spinner} skinning weights [{bar:40}] {percent} %, {eta} left",
+    );
     let start = Instant::now();
     let mut shown = false;
     let cache = default_cache_dir();
@@ -239,22 +251,36 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         scene.deformers.clear();
     }
     let weights = weights(&scene, &file)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("render.png"));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("render.png"));
 
     let rows = scene.render.height;
     let bar = delayed_bar(
         rows as u64,
         "{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left",
     );
+    let context = backend::open(args.backend, method)?;
+    let renderer = context.as_ref().map(backend::renderer).transpose()?;
     let start = Instant::now();
     let shown = AtomicBool::new(false);
-    let result = render_scene(&scene, method, &args.curve_options(), &weights, &|done| {
+    let progress = |done: u32| {
         // Only renders that take longer than a second show a bar.
         if start.elapsed() > Duration::from_secs(1) && !shown.swap(true, Ordering::Relaxed) {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
         bar.set_position(done as u64);
-    })
+    };
+    let curve = args.curve_options();
+    let result = backend::render(
+        renderer.as_ref(),
+        &scene,
+        method,
+        &curve,
+        &weights,
+        &progress,
+    )
     .with_context(|| format!("{file}: could not render with method {}", method.name()))?;
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     bar.finish_and_clear();
@@ -269,7 +295,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         write_file(path, &image.depth_pfm())?;
     }
     if let Some(path) = &args.stats {
-        let json = stats_json(&result, wall_ms)?;
+        let adapter = renderer.as_ref().map(|r| r.adapter_name());
+        let json = stats_json(&result, wall_ms, adapter.as_deref())?;
         write_file(path, json.as_bytes())?;
     }
     if let Some(path) = &args.heatmap {
@@ -322,6 +349,9 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
     // Check the clip before computing weights, so a typo fails at once.
     pose(&mut scene.clone(), file, args.clip.as_deref(), 0.0)?;
     let weights = weights(&scene, file)?;
+    let context = backend::open(args.backend, args.method(&scene)?)?;
+    let renderer = context.as_ref().map(backend::renderer).transpose()?;
+    let curve = args.curve_options();
     let bar = ProgressBar::new(range.len());
     bar.set_style(
         ProgressStyle::with_template("{spinner} frames [{bar:40}] {pos}/{len}, {eta} left")
@@ -338,9 +368,12 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
             scene.render.frame_time(frame),
         )?;
         let method = args.method(&posed)?;
-        let result = render_scene(&posed, method, &args.curve_options(), &weights, &|_| {})
+        let result = backend::render(renderer.as_ref(), &posed, method, &curve, &weights, &|_| {})
             .with_context(|| {
-                format!("{file}: could not render frame {frame} with method {}", method.name())
+                format!(
+                    "{file}: could not render frame {frame} with method {}",
+                    method.name()
+                )
             })?;
         let mut result = result;
         if args.debug_failures {
@@ -361,8 +394,10 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
     Ok(())
 }
 
-/// The `--stats` JSON: the render's summary plus what the method cost beyond S evaluations.
-fn stats_json(result: &MethodRender, wall_ms: f64) -> Result<String> {
+/// The `--stats` JSON: the render's summary plus what the method cost beyond S evaluations, and
+/// where it ran (`backend`, and the GPU `adapter`'s name when it ran there; the counts then
+/// come back from the GPU).
+fn stats_json(result: &MethodRender, wall_ms: f64, adapter: Option<&str>) -> Result<String> {
     let stats = result.render.stats(result.method.name(), wall_ms);
     let mut value = serde_json::to_value(&stats).context("could not encode the statistics")?;
     let extra = serde_json::json!({
@@ -372,6 +407,9 @@ fn stats_json(result: &MethodRender, wall_ms: f64) -> Result<String> {
         "hull_triangles": result.triangles,
         "hull_triangles_before_subdivision": result.triangles_before_subdivision,
         "inverse_failures": result.inverse_failures,
+        "fold_over_pixels": result.fold_over_pixels,
+        "backend": if adapter.is_some() { "gpu" } else { "cpu" },
+        "adapter": adapter,
     });
     if let (Some(map), serde_json::Value::Object(extra)) = (value.as_object_mut(), extra) {
         map.extend(extra);

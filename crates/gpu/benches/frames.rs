@@ -1,17 +1,20 @@
 //! Frame times of the GPU renderer against the CPU reference in the same run, for the default
-//! creature undeformed and under each deformer kind, at 512×512 and 1920×1080.
+//! creature undeformed and under each deformer kind (twist, bend, Kelvinlet, FFD, its own skin
+//! posed by its first clip), at 512×512 and 1920×1080.
 //!
 //! Each criterion sample is a whole `render` call after a parameter change: hull built on the CPU
 //! (and subdivided), uploaded, rasterized, traced and shaded, pixels read back — the time from a
 //! gizmo drag to the new frame. Before timing, the bench prints the split of one GPU frame into
 //! hull time (CPU) and GPU time (submit to pixels back), with the adapter's name.
 //!
-//! `cargo bench -p sinew-gpu --bench frames -- 512` runs the 512×512 group only; the 1080p
-//! group is slow on a software adapter.
+//! The sizes come from `SINEW_BENCH_SIZES` (default `512x512,1920x1080`). On a software adapter a
+//! 512×512 frame takes about a minute (lavapipe runs the interpreter's divergent loops eight lanes
+//! at a time), so `SINEW_BENCH_SIZES=128x128` is the size to use there.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
-use sinew_core::deform::{Bend, Deformer, Twist};
+use sinew_core::deform::{Bend, Deformer, SharedWeights, Twist};
+use sinew_core::rig::{default_cache_dir, pose_scene, scene_weights};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
@@ -26,10 +29,12 @@ fn asset(name: &str) -> Scene {
     Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The default creature with one deformer of each kind (skins excepted: their weights are
-/// computed per scene by the rigging code, and the skinned arm has its own parity test).
-fn scenes() -> Vec<(&'static str, Scene)> {
-    let creature = Scene::default_scene();
+/// The default creature undeformed and with one deformer of each kind, and the skin weights
+/// each needs (bounded biharmonic weights from the on-disk cache, computed on first use).
+fn scenes() -> Vec<(&'static str, Scene, Vec<SharedWeights>)> {
+    let rigged = Scene::default_scene();
+    let mut creature = rigged.clone();
+    creature.deformers.clear();
     let mut twisted = creature.clone();
     twisted.deformers = vec![Deformer::Twist(Twist {
         origin: Vec3::ZERO,
@@ -43,12 +48,17 @@ fn scenes() -> Vec<(&'static str, Scene)> {
         rate: 0.25,
         ..Bend::default()
     })];
+    let mut skinned = rigged;
+    pose_scene(&mut skinned, None, 0.5).unwrap_or_else(|e| panic!("posing the creature: {e}"));
+    let weights = scene_weights(&skinned, default_cache_dir().as_deref(), &mut |_| {})
+        .unwrap_or_else(|e| panic!("the creature's weights: {e}"));
     vec![
-        ("undeformed", creature),
-        ("twist", twisted),
-        ("bend", bent),
-        ("kelvinlet", asset("creature-grab")),
-        ("ffd", asset("creature-ffd")),
+        ("undeformed", creature, Vec::new()),
+        ("twist", twisted, Vec::new()),
+        ("bend", bent, Vec::new()),
+        ("kelvinlet", asset("creature-grab"), Vec::new()),
+        ("ffd", asset("creature-ffd"), Vec::new()),
+        ("skin", skinned, weights),
     ]
 }
 
@@ -61,7 +71,7 @@ fn bench(c: &mut Criterion, width: u32, height: u32) {
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(2));
     group.warm_up_time(Duration::from_millis(200));
-    for (name, mut scene) in scenes() {
+    for (name, mut scene, weights) in scenes() {
         scene.render.width = width;
         scene.render.height = height;
         let (method, gpu_method) = if scene.deformers.is_empty() {
@@ -71,7 +81,7 @@ fn bench(c: &mut Criterion, width: u32, height: u32) {
             (Method::Nlst(s), GpuMethod::Nlst(s))
         };
         let frame = renderer
-            .render(&scene, gpu_method, &curve, &[])
+            .render(&scene, gpu_method, &curve, &weights)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         println!(
             "{name} {width}x{height}: hull {:.1} ms (CPU), GPU {:.1} ms, {} hull triangles ({adapter})",
@@ -80,22 +90,42 @@ fn bench(c: &mut Criterion, width: u32, height: u32) {
             frame.triangles
         );
         group.bench_function(format!("{name}/gpu"), |b| {
-            b.iter(|| renderer.render(&scene, gpu_method, &curve, &[]).unwrap())
+            b.iter(|| {
+                renderer
+                    .render(&scene, gpu_method, &curve, &weights)
+                    .unwrap()
+            })
         });
         group.bench_function(format!("{name}/cpu"), |b| {
-            b.iter(|| render_scene(&scene, method, &curve, &[], &|_| {}).unwrap())
+            b.iter(|| render_scene(&scene, method, &curve, &weights, &|_| {}).unwrap())
         });
     }
     group.finish();
 }
 
-fn frames_512(c: &mut Criterion) {
-    bench(c, 512, 512);
+/// The frame sizes to bench, from `SINEW_BENCH_SIZES` (`WxH,WxH,…`).
+fn sizes() -> Vec<(u32, u32)> {
+    let spec = std::env::var("SINEW_BENCH_SIZES").unwrap_or_else(|_| "512x512,1920x1080".into());
+    spec.split(',')
+        .map(|item| {
+            let (w, h) = item
+                .trim()
+                .split_once('x')
+                .unwrap_or_else(|| panic!("SINEW_BENCH_SIZES: {item:?} is not WxH"));
+            let parse = |v: &str| {
+                v.parse::<u32>()
+                    .unwrap_or_else(|_| panic!("SINEW_BENCH_SIZES: {item:?} is not WxH"))
+            };
+            (parse(w), parse(h))
+        })
+        .collect()
 }
 
-fn frames_1080p(c: &mut Criterion) {
-    bench(c, 1920, 1080);
+fn frames(c: &mut Criterion) {
+    for (w, h) in sizes() {
+        bench(c, w, h);
+    }
 }
 
-criterion_group!(benches, frames_512, frames_1080p);
+criterion_group!(benches, frames);
 criterion_main!(benches);

@@ -87,6 +87,11 @@ impl GpuContext {
         self.adapter.get_info().name
     }
 
+    /// Whether the adapter is a software rasterizer running on the CPU (lavapipe's llvmpipe).
+    pub fn is_software(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
     /// The adapter wgpu picked.
     pub fn adapter(&self) -> &wgpu::Adapter {
         &self.adapter

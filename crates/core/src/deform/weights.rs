@@ -41,7 +41,8 @@ impl<W: WeightField + ?Sized> WeightField for &W {
     }
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
         (**self).weights(p, sink)
-    }    fn grid(&self) -> Option<&GridWeights> {
+    }
+    fn grid(&self) -> Option<&GridWeights> {
         (**self).grid()
     }
 }
@@ -52,7 +53,8 @@ impl<W: WeightField + ?Sized> WeightField for std::sync::Arc<W> {
     }
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
         (**self).weights(p, sink)
-    }    fn grid(&self) -> Option<&GridWeights> {
+    }
+    fn grid(&self) -> Option<&GridWeights> {
         (**self).grid()
     }
 }
@@ -386,7 +388,9 @@ impl WeightField for Top4Weights {
         for joint in joints {
             let c = corners.map(|n| {
                 let (js, ws) = self.top[n];
-                (0..4).find(|&s| js[s] == joint && ws[s] > 0.0).map_or(0.0, |s| ws[s])
+                (0..4)
+                    .find(|&s| js[s] == joint && ws[s] > 0.0)
+                    .map_or(0.0, |s| ws[s])
             });
             let (weight, d) = trilinear(c, frac);
             sink(JointWeight {
@@ -476,9 +480,10 @@ mod tests {
     fn top4_keeps_the_largest_four_renormalized() {
         // Six joints with distinct weights at every node: 0.3, 0.25, 0.2, 0.15, 0.06, 0.04.
         let base = [0.04f32, 0.3, 0.06, 0.25, 0.2, 0.15];
-        let grid =
-            GridWeights::from_fn(Vec3::ZERO, Vec3::ONE, [2, 3, 2], 6, |_, w| w.copy_from_slice(&base))
-                .unwrap();
+        let grid = GridWeights::from_fn(Vec3::ZERO, Vec3::ONE, [2, 3, 2], 6, |_, w| {
+            w.copy_from_slice(&base)
+        })
+        .unwrap();
         let top = grid.top4();
         assert_eq!(top.len(), 12);
         let (joints, weights) = top[5];

@@ -113,7 +113,7 @@ impl Track {
             )));
         }
         for (i, pair) in self.times.windows(2).enumerate() {
-            if !(pair[1] > pair[0]) {
+            if pair[1].partial_cmp(&pair[0]) != Some(std::cmp::Ordering::Greater) {
                 return Err(times.index(i + 1).error(format!(
                     "key times must increase strictly, found {} after {}",
                     pair[1], pair[0]

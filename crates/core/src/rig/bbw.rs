@@ -578,8 +578,11 @@ pub(crate) fn solve_bone(
     }
 }
 
+/// Jacobi sweeps that smooth the weights of the nodes outside the active set.
+const EXTERIOR_SWEEPS: usize = 24;
+
 /// The grid weights, inactive nodes taking the weights of the nearest active node (by a
-/// breadth-first fill over the grid).
+/// breadth-first fill over the grid), then smoothed.
 fn grid_weights(grid: &Grid, values: &[f64], joints: usize) -> Result<GridWeights, BbwError> {
     let total = grid.index.len();
     let mut source = vec![u32::MAX; total];
@@ -598,15 +601,28 @@ fn grid_weights(grid: &Grid, values: &[f64], joints: usize) -> Result<GridWeight
             }
         }
     }
-    let mut out = Vec::with_capacity(total * joints);
+    let mut out: Vec<f64> = Vec::with_capacity(total * joints);
     for &a in &source {
         let a = a as usize;
-        out.extend(
-            values[a * joints..(a + 1) * joints]
-                .iter()
-                .map(|&v| v as f32),
-        );
+        out.extend_from_slice(&values[a * joints..(a + 1) * joints]);
     }
+    // Smooth the copied weights outside the active set by Jacobi sweeps of the 6-neighbour mean
+    // (active nodes fixed): a harmonic-like extension without the copy's steps, so the skin's
+    // Jacobian stays tame in the space around the shape that curved rays cross. Means of
+    // partitions of unity in [0, 1] stay so.
+    let inactive: Vec<usize> = (0..total).filter(|&g| grid.index[g] == u32::MAX).collect();
+    let mut next = out.clone();
+    for _ in 0..EXTERIOR_SWEEPS {
+        for &g in &inactive {
+            grid.grid_neighbours(g, &mut around);
+            let k = 1.0 / around.len() as f64;
+            for j in 0..joints {
+                next[g * joints + j] = around.iter().map(|&h| out[h * joints + j]).sum::<f64>() * k;
+            }
+        }
+        std::mem::swap(&mut out, &mut next);
+    }
+    let out: Vec<f32> = out.into_iter().map(|v| v as f32).collect();
     let max = grid.min
         + grid.cell
             * Vec3::new(

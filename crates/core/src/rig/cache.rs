@@ -23,7 +23,11 @@ const MAX_VALUES: usize = 1 << 28;
 /// The cache directory: `$SINEW_CACHE_DIR`, else `$XDG_CACHE_HOME/sinew`, else
 /// `$HOME/.cache/sinew`; `None` when none of these is set.
 pub fn default_cache_dir() -> Option<PathBuf> {
-    let var = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let var = |name: &str| {
+        std::env::var_os(name)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
     var("SINEW_CACHE_DIR")
         .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("sinew")))
         .or_else(|| var("HOME").map(|d| d.join(".cache").join("sinew")))

@@ -11,7 +11,7 @@ use crate::ir::Program;
 
 /// Version of what the key covers and of the cache file layout; bump it when either, or the
 /// solver's results, change.
-pub const WEIGHTS_FORMAT_VERSION: u32 = 1;
+pub const WEIGHTS_FORMAT_VERSION: u32 = 2;
 
 /// 128-bit FNV-1a.
 #[derive(Debug, Clone, Copy)]

@@ -25,18 +25,16 @@ pub fn pose_scene(scene: &mut Scene, clip: Option<&str>, time: f32) -> Result<()
         }
         let c = match clip {
             None => 0,
-            Some(name) => skin
-                .clip_index(name)
-                .ok_or_else(|| RigError::UnknownClip {
-                    name: name.to_owned(),
-                    index,
-                    available: skin
-                        .clips
-                        .iter()
-                        .map(|c| format!("{:?}", c.name))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                })?,
+            Some(name) => skin.clip_index(name).ok_or_else(|| RigError::UnknownClip {
+                name: name.to_owned(),
+                index,
+                available: skin
+                    .clips
+                    .iter()
+                    .map(|c| format!("{:?}", c.name))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?,
         };
         chosen.push((index, c));
     }

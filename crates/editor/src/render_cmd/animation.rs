@@ -65,7 +65,9 @@ mod tests {
             FrameRange { first: 0, last: 2 }
         );
         assert_eq!(FrameRange::parse(" 5 .. 5").unwrap().len(), 1);
-        for bad in ["", "3", "2..1", "a..b", "-1..3", "1...3", "1..2..3", "1.5..3"] {
+        for bad in [
+            "", "3", "2..1", "a..b", "-1..3", "1...3", "1..2..3", "1.5..3",
+        ] {
             let e = FrameRange::parse(bad).unwrap_err().to_string();
             assert!(e.contains("--frames expects A..B"), "{bad}: {e}");
         }

@@ -12,7 +12,7 @@
 //!    refinement and the σ-parameterized Bogacki–Shampine/Euler integrator of `nlst_trace`
 //!    (or the naive one), evaluating S and the edits by interpreting the same flat programs the
 //!    CPU runs ([`PackedPrograms`]) and the deformers from the same plain data
-//!    ([`DeformEncoding`](crate::kernels::deform::DeformEncoding)).
+//!    ([`DeformEncoding`]).
 //!    Volume mode (`trace_volume`) integrates the density ρ(x̂)/det J along the same curved rays
 //!    and writes its pixels itself.
 //! 3. **Shading pass** (`shade`): the hit is shaded as on the CPU; colour, depth, counts and the

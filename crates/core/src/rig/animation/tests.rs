@@ -13,7 +13,11 @@ fn track(interpolation: Interpolation) -> Track {
             // Not unit length: sampling normalizes.
             Quat::from_rotation_x(0.5) * 3.0,
         ],
-        translations: vec![Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), Vec3::new(2.0, 4.0, 0.0)],
+        translations: vec![
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(2.0, 4.0, 0.0),
+        ],
     }
 }
 
@@ -25,12 +29,21 @@ fn close(a: Quat, b: Quat) -> bool {
 fn linear_tracks_slerp_rotations_and_lerp_translations() {
     let t = track(Interpolation::Linear);
     // The slerp midpoint turns half the angle.
-    assert!(close(t.rotation_at(1.5).unwrap(), Quat::from_rotation_z(0.5)));
-    assert!(close(t.rotation_at(1.25).unwrap(), Quat::from_rotation_z(0.25)));
+    assert!(close(
+        t.rotation_at(1.5).unwrap(),
+        Quat::from_rotation_z(0.5)
+    ));
+    assert!(close(
+        t.rotation_at(1.25).unwrap(),
+        Quat::from_rotation_z(0.25)
+    ));
     assert_eq!(t.translation_at(1.5), Some(Vec3::new(1.0, 0.0, 0.0)));
     assert_eq!(t.translation_at(3.0), Some(Vec3::new(2.0, 2.0, 0.0)));
     // On a key, exactly its value (normalized).
-    assert!(close(t.rotation_at(4.0).unwrap(), Quat::from_rotation_x(0.5)));
+    assert!(close(
+        t.rotation_at(4.0).unwrap(),
+        Quat::from_rotation_x(0.5)
+    ));
     let q = t.rotation_at(3.3).unwrap();
     assert!((q.length() - 1.0).abs() < 1e-6);
 }
@@ -40,14 +53,20 @@ fn slerp_takes_the_short_way_round() {
     let mut t = track(Interpolation::Linear);
     // −q is the same rotation as q; the blend must not swing through a full turn.
     t.rotations[1] = -Quat::from_rotation_z(1.0);
-    assert!(close(t.rotation_at(1.5).unwrap(), Quat::from_rotation_z(0.5)));
+    assert!(close(
+        t.rotation_at(1.5).unwrap(),
+        Quat::from_rotation_z(0.5)
+    ));
 }
 
 #[test]
 fn step_tracks_hold_the_earlier_key() {
     let t = track(Interpolation::Step);
     assert!(close(t.rotation_at(1.99).unwrap(), Quat::IDENTITY));
-    assert!(close(t.rotation_at(2.0).unwrap(), Quat::from_rotation_z(1.0)));
+    assert!(close(
+        t.rotation_at(2.0).unwrap(),
+        Quat::from_rotation_z(1.0)
+    ));
     assert_eq!(t.translation_at(3.9), Some(Vec3::new(2.0, 0.0, 0.0)));
 }
 
@@ -57,7 +76,10 @@ fn times_outside_the_keys_clamp() {
         let t = track(interpolation);
         assert!(close(t.rotation_at(-10.0).unwrap(), Quat::IDENTITY));
         assert_eq!(t.translation_at(0.0), Some(Vec3::ZERO));
-        assert!(close(t.rotation_at(99.0).unwrap(), Quat::from_rotation_x(0.5)));
+        assert!(close(
+            t.rotation_at(99.0).unwrap(),
+            Quat::from_rotation_x(0.5)
+        ));
         assert_eq!(t.translation_at(4.5), Some(Vec3::new(2.0, 4.0, 0.0)));
     }
 }

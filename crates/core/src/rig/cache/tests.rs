@@ -45,7 +45,10 @@ fn a_second_call_reads_identical_weights_from_the_cache() {
     calls = 0;
     let second = skin_weights(&scene, Some(&dir), &mut |_| calls += 1).unwrap();
     assert_eq!(second[0].source, WeightsSource::Cache);
-    assert_eq!(*second[0].weights, *first[0].weights, "cached weights differ");
+    assert_eq!(
+        *second[0].weights, *first[0].weights,
+        "cached weights differ"
+    );
     // The solver reports many steps; a cache hit only the start and the end.
     assert!(calls < computing_calls, "{calls} vs {computing_calls}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -65,7 +68,11 @@ fn the_key_follows_the_shape_and_the_rest_skeleton_only() {
         p.joints[1].name = "forearm".into();
         r.weights.resolution = 15;
     }
-    assert_eq!(base, key_of(&posed), "the pose and names do not change weights");
+    assert_eq!(
+        base,
+        key_of(&posed),
+        "the pose and names do not change weights"
+    );
     assert_ne!(base, key_of(&resolution), "resolution");
 }
 

@@ -56,7 +56,9 @@ fn poses_by_the_named_or_first_clip() {
 #[test]
 fn errors_say_what_is_missing() {
     let mut s = scene(&clips());
-    let e = pose_scene(&mut s, Some("wave"), 0.0).unwrap_err().to_string();
+    let e = pose_scene(&mut s, Some("wave"), 0.0)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("no clip named \"wave\"") && e.contains("\"bend\", \"lift\""),
         "{e}"
@@ -67,7 +69,10 @@ fn errors_say_what_is_missing() {
 
     let mut bare = scene(JOINTS);
     let e = pose_scene(&mut bare, None, 0.0).unwrap_err().to_string();
-    assert!(e.contains("deformers[1] is a skin without animation clips"), "{e}");
+    assert!(
+        e.contains("deformers[1] is a skin without animation clips"),
+        "{e}"
+    );
 
     let mut none = Scene::from_ron(
         "Scene(version: 1, brushes: [Brush(shape: Sphere(radius: 1.0))])",
