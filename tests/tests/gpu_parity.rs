@@ -240,3 +240,61 @@ fn the_cli_renders_on_the_gpu_and_reports_its_counts() {
     assert!(format!("{error:#}").contains("CPU only"), "{error:#}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Deformed-space brushes on the bent bar: a knob smoothly joined onto its bend, a ball
+/// subtracted from it, and a ball far outside the hull (traced in the gap between intervals).
+fn bent_bar_with_edits() -> Scene {
+    use glam::Vec3;
+    use sinew_core::brush::{Brush, CsgOp, Shape};
+    let mut scene = load("bent-bar");
+    scene.deformed_brushes = vec![
+        Brush::new(Shape::Box {
+            half_size: Vec3::splat(0.25),
+        })
+        .at(Vec3::new(-0.6, 0.4, 0.2))
+        .joined(CsgOp::Union, 0.15),
+        Brush::new(Shape::Sphere { radius: 0.3 })
+            .at(Vec3::new(1.0, 1.4, 0.3))
+            .joined(CsgOp::Subtract, 0.05),
+        Brush::new(Shape::Sphere { radius: 0.4 })
+            .at(Vec3::new(-1.5, 2.8, 0.0))
+            .joined(CsgOp::Union, 0.0),
+    ];
+    scene
+}
+
+#[test]
+fn deformed_space_brushes_match_the_cpu() {
+    let context = context();
+    let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
+    let scene = bent_bar_with_edits();
+    let curve = CurveOptions::default();
+    let settings = NlstSettings::default();
+    let cpu = render_scene(&scene, Method::Nlst(settings), &curve, &[], &|_| {}).unwrap();
+    let gpu = renderer
+        .render(&scene, GpuMethod::Nlst(settings), &curve, &[])
+        .unwrap();
+    let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
+    let as_method = MethodRender {
+        render: gpu.render.clone(),
+        ..cpu.clone()
+    };
+    let score = sinew_editor::accuracy_against(diagonal, &as_method, &cpu);
+    let mean = |evals: &[u32]| evals.iter().map(|&e| e as f64).sum::<f64>() / evals.len() as f64;
+    let ratio = mean(&gpu.render.evals) / mean(&cpu.render.evals);
+    println!(
+        "bent bar with edits: mismatch {:.4} %, depth p99 {:.5} % of the diagonal, S evals GPU/CPU {ratio:.4}, PSNR {:.1} dB",
+        score.mismatch_pct,
+        100.0 * score.depth_p99_rel,
+        score.psnr_db
+    );
+    assert!(score.mismatch_pct <= 0.2, "{}", score.mismatch_pct);
+    assert!(score.depth_p99_rel <= 0.0005, "{}", score.depth_p99_rel);
+    assert!((ratio - 1.0).abs() <= 0.05, "{ratio}");
+    // The edits must show: the far ball is hit by some pixels, which the bar alone never is.
+    let plain = renderer
+        .render(&load("bent-bar"), GpuMethod::Nlst(settings), &curve, &[])
+        .unwrap();
+    let hits = |r: &sinew_core::image::Render| r.depth.iter().filter(|d| d.is_finite()).count();
+    assert!(hits(&gpu.render) > hits(&plain.render));
+}
