@@ -344,3 +344,47 @@ fn the_skeleton_example_in_the_format_document_loads() {
     pose_scene(&mut scene, Some("wave"), 0.5).unwrap();
     assert!(!skin(&scene).is_at_rest());
 }
+
+/// nlst draws the tail-to-head pose: against the forward-deformed isosurface mesh (the ground
+/// truth's Newton continuation cannot referee a map that is not one-to-one), at the scene's own
+/// 64-cell hull. Bar: hit/miss mismatch ≤ 1 % and depth p99 ≤ 1 % of the diagonal (the mesh's own
+/// facetting at 128 cells is part of the difference). The default 32-cell hull misses the tail's
+/// arch, which the scene's `hull_resolution` exists to prevent.
+#[test]
+fn nlst_draws_the_tail_to_head_pose() {
+    let mut scene = load("assets/deformed/creature-tail-to-head.ron");
+    scene.render.width = 96;
+    scene.render.height = 96;
+    scene.render.hit_threshold = 0.005;
+    scene.render.max_iterations = 1024;
+    let weights = scene_weights(&scene, None, &mut |_| {}).unwrap();
+    let render = |method, curve: &CurveOptions| {
+        render_scene(&scene, method, curve, &weights, &|_| {})
+            .unwrap_or_else(|e| panic!("{}: {e}", method.name()))
+    };
+    let own = CurveOptions::for_scene(&scene);
+    assert_eq!(own.hull.resolution, 64);
+    let mesh = render(Method::Mesh { resolution: 128 }, &own);
+    let nlst = render(Method::Nlst(NlstSettings::default()), &own);
+    let coarse = render(
+        Method::Nlst(NlstSettings::default()),
+        &CurveOptions::default(),
+    );
+    let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
+    let score = sinew_editor::accuracy_against(diagonal, &nlst, &mesh);
+    let coarse_score = sinew_editor::accuracy_against(diagonal, &coarse, &mesh);
+    eprintln!(
+        "tail to head, nlst (64-cell hull) against the mesh: mismatch {:.3} %, p99 {:.3} %; \
+         with the default 32-cell hull: mismatch {:.3} %",
+        score.mismatch_pct,
+        100.0 * score.depth_p99_rel,
+        coarse_score.mismatch_pct
+    );
+    assert!(
+        score.mismatch_pct <= 1.0,
+        "mismatch {} %",
+        score.mismatch_pct
+    );
+    assert!(score.depth_p99_rel <= 0.01, "p99 {}", score.depth_p99_rel);
+    assert!(coarse_score.mismatch_pct > score.mismatch_pct);
+}

@@ -84,9 +84,10 @@ pub struct RenderArgs {
     /// Grid cells along the longest axis for `mesh`.
     #[arg(long, default_value_t = 128)]
     mesh_res: u32,
-    /// Grid cells along the longest axis of the hull the curved methods start from.
-    #[arg(long, default_value_t = HullSettings::default().resolution)]
-    hull_res: u32,
+    /// Grid cells along the longest axis of the hull the curved methods start from (default:
+    /// the scene's render.hull_resolution, else 32).
+    #[arg(long)]
+    hull_res: Option<u32>,
     /// Subdivide hull triangles whose start-point error exceeds this many pixels (0: never).
     #[arg(long, default_value_t = 1.0)]
     subdiv_px: f32,
@@ -158,11 +159,12 @@ impl RenderArgs {
         Ok(method)
     }
 
-    fn curve_options(&self) -> CurveOptions {
+    fn curve_options(&self, scene: &Scene) -> CurveOptions {
+        let scene_options = CurveOptions::for_scene(scene);
         CurveOptions {
             hull: HullSettings {
-                resolution: self.hull_res,
-                ..HullSettings::default()
+                resolution: self.hull_res.unwrap_or(scene_options.hull.resolution),
+                ..scene_options.hull
             },
             subdivision_px: self.subdiv_px.max(0.0),
             subdivision_levels: self.subdiv_levels,
@@ -272,7 +274,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         }
         bar.set_position(done as u64);
     };
-    let curve = args.curve_options();
+    let curve = args.curve_options(&scene);
     let result = backend::render(
         renderer.as_ref(),
         &scene,
@@ -351,7 +353,7 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
     let weights = weights(&scene, file)?;
     let context = backend::open(args.backend, args.method(&scene)?)?;
     let renderer = context.as_ref().map(backend::renderer).transpose()?;
-    let curve = args.curve_options();
+    let curve = args.curve_options(&scene);
     let bar = ProgressBar::new(range.len());
     bar.set_style(
         ProgressStyle::with_template("{spinner} frames [{bar:40}] {pos}/{len}, {eta} left")

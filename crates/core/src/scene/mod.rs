@@ -8,8 +8,8 @@ mod settings;
 
 pub use file::SceneError;
 pub use settings::{
-    DEFAULT_FRAME_RATE, Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION, RenderSettings,
-    check_resolution,
+    DEFAULT_FRAME_RATE, HULL_RESOLUTION_RANGE, Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION,
+    RenderSettings, check_resolution,
 };
 
 use crate::brush::{Brush, Shape};

@@ -65,7 +65,15 @@ pub struct RenderSettings {
     /// Frames per second of animation: `sinew render --frame N` poses the scene at time
     /// `N / frame_rate` seconds.
     pub frame_rate: f32,
+    /// Grid cells along the longest axis of the hull the curved methods start from, when the
+    /// scene needs a finer hull than the default (thin parts bent far, such as a tail curled
+    /// onto the head); `sinew render --hull-res` overrides it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hull_resolution: Option<u32>,
 }
+
+/// The range `RenderSettings::hull_resolution` must lie in.
+pub const HULL_RESOLUTION_RANGE: std::ops::RangeInclusive<u32> = 4..=256;
 
 /// The frame rate of scenes that do not set one.
 pub const DEFAULT_FRAME_RATE: f32 = 24.0;
@@ -86,6 +94,7 @@ impl Default for RenderSettings {
             hit_threshold: 0.5,
             max_distance: 100.0,
             frame_rate: DEFAULT_FRAME_RATE,
+            hull_resolution: None,
         }
     }
 }
@@ -137,6 +146,15 @@ impl Validate for RenderSettings {
         path.field("hit_threshold").positive(self.hit_threshold)?;
         path.field("max_distance").positive(self.max_distance)?;
         path.field("frame_rate").positive(self.frame_rate)?;
+        if let Some(r) = self.hull_resolution
+            && !HULL_RESOLUTION_RANGE.contains(&r)
+        {
+            return Err(path.field("hull_resolution").error(format!(
+                "must be within {}..={}, found {r}",
+                HULL_RESOLUTION_RANGE.start(),
+                HULL_RESOLUTION_RANGE.end()
+            )));
+        }
         Ok(())
     }
 }

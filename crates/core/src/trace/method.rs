@@ -86,6 +86,18 @@ impl Default for CurveOptions {
     }
 }
 
+impl CurveOptions {
+    /// The default options with the scene's own hull resolution, when it sets one
+    /// (`render.hull_resolution`).
+    pub fn for_scene(scene: &Scene) -> Self {
+        let mut options = Self::default();
+        if let Some(resolution) = scene.render.hull_resolution {
+            options.hull.resolution = resolution;
+        }
+        options
+    }
+}
+
 /// A render and what it cost beyond [`Render`]'s per-pixel counts.
 #[derive(Debug, Clone)]
 pub struct MethodRender {
