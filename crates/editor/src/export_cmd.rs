@@ -2,13 +2,11 @@
 //! rest surface skinned and animated).
 
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sinew_core::deform::{Deformer, SharedWeights};
 use sinew_core::gltf::{ExportOptions, MAX_EXPORT_VERTICES, export_scene, save_glb};
-use sinew_core::rig::{default_cache_dir, pose_scene, scene_weights};
+use sinew_core::rig::pose_scene;
 use sinew_core::scene::Scene;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Arguments of `sinew export-mesh`.
 #[derive(clap::Args)]
@@ -49,7 +47,7 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         pose_scene(&mut scene, args.clip.as_deref(), time)
             .with_context(|| format!("{file}: could not pose the scene"))?;
     }
-    let weights = weights(&scene, &file)?;
+    let weights = crate::render_cmd::weights(&scene, &file)?;
     let options = ExportOptions {
         resolution: args.resolution,
         skinned: args.skinned,
@@ -76,37 +74,4 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         start.elapsed().as_secs_f64() * 1e3
     );
     Ok(())
-}
-
-/// The weight fields of the scene's skins, from the cache or computed (with a progress bar when
-/// that takes over a second).
-fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
-    if !scene
-        .deformers
-        .iter()
-        .any(|d| matches!(d, Deformer::Skin(_)))
-    {
-        return Ok(Vec::new());
-    }
-    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} skinning weights [{bar:40}] {percent} %, {eta} left",
-        )
-        .expect("the progress template is valid")
-        .progress_chars("=> "),
-    );
-    let start = Instant::now();
-    let mut shown = false;
-    let cache = default_cache_dir();
-    let weights = scene_weights(scene, cache.as_deref(), &mut |f| {
-        if !shown && start.elapsed() > Duration::from_secs(1) {
-            shown = true;
-            bar.set_draw_target(ProgressDrawTarget::stderr());
-        }
-        bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
-    })
-    .with_context(|| format!("{file}: could not compute the skinning weights"))?;
-    bar.finish_and_clear();
-    Ok(weights)
 }

@@ -193,8 +193,8 @@ fn delayed_bar(len: u64, template: &str) -> ProgressBar {
 }
 
 /// The weight fields of the scene's skins, from the cache or computed (with a progress bar when
-/// that takes over a second).
-fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
+/// that takes over a second). `export-mesh` uses it too.
+pub(crate) fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
     if !scene
         .deformers
         .iter()

@@ -237,13 +237,14 @@ impl HullPass {
     }
 
     /// Records the `2 · HULL_LAYERS` draws of `hull` into `layers` (an array texture of that many
-    /// layers: entry k at layer 2k, exit k at 2k + 1), seen by `camera`.
+    /// layers: entry k at layer 2k, exit k at 2k + 1), seen by `camera`; without a hull every
+    /// layer is only cleared to "no crossing".
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         context: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
-        hull: &HullBuffers,
+        hull: Option<&HullBuffers>,
         layers: &wgpu::Texture,
         camera: &Camera,
         (width, height): (u32, u32),
@@ -331,9 +332,9 @@ impl HullPass {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if hull.index_count == 0 {
+            let Some(hull) = hull.filter(|h| h.index_count > 0) else {
                 continue;
-            }
+            };
             pass.set_pipeline(if layer % 2 == 0 {
                 &self.entries
             } else {

@@ -33,7 +33,7 @@ pub use frame::{Frame, GpuMethod, Hit, Pixel, termination_name, termination_prel
 pub use hull_pass::{HULL_LAYERS, HullBuffers, HullPass, RasterParams};
 pub use programs::PackedPrograms;
 
-use crate::compute::buffer_with;
+use crate::compute::{buffer_with, compute_pipelines, storage_entry, uniform_entry};
 use crate::context::{GpuContext, GpuError};
 use crate::kernels::deform::{DeformEncoding, GpuLayer};
 use sinew_core::deform::{DeformerStack, SharedWeights};
@@ -97,86 +97,39 @@ pub struct GpuRenderer<'a> {
     pipelines_built: Cell<u32>,
 }
 
-fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty,
-        count: None,
-    }
-}
-
-fn storage(read_only: bool) -> wgpu::BindingType {
-    wgpu::BindingType::Buffer {
-        ty: wgpu::BufferBindingType::Storage { read_only },
-        has_dynamic_offset: false,
-        min_binding_size: None,
-    }
-}
-
 impl<'a> GpuRenderer<'a> {
     /// Builds the hull pass and the NLST pipeline on `context`.
     pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
         let hull_pass = HullPass::new(context)?;
-        let device = &context.device;
-        let source = nlst_source();
-        let (layout, pipeline) = context.checked("building the NLST passes", || {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("sinew nlst"),
-                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
-            });
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("sinew nlst"),
-                entries: &[
-                    entry(
-                        0,
-                        wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Uniform,
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                    ),
-                    entry(1, storage(true)),
-                    entry(2, storage(true)),
-                    entry(3, storage(true)),
-                    entry(4, storage(true)),
-                    entry(
-                        5,
-                        wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                            view_dimension: wgpu::TextureViewDimension::D2Array,
-                            multisampled: false,
-                        },
-                    ),
-                    entry(6, storage(false)),
-                    entry(7, storage(false)),
-                    entry(8, storage(true)),
-                ],
-            });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("sinew nlst"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = |entry_point: &str| {
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry_point),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(entry_point),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-            };
-            let pipelines = [
-                pipeline("trace_curved"),
-                pipeline("trace_undeformed"),
-                pipeline("trace_volume"),
-                pipeline("shade"),
-            ];
-            (layout, pipelines)
-        })?;
-        let [trace_curved, trace_undeformed, trace_volume, shade] = pipeline;
+        let layers = wgpu::BindGroupLayoutEntry {
+            binding: 5,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2Array,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let (layout, pipelines) = compute_pipelines(
+            context,
+            "building the NLST passes",
+            "sinew nlst",
+            &nlst_source(),
+            &[
+                uniform_entry(0),
+                storage_entry(1, true),
+                storage_entry(2, true),
+                storage_entry(3, true),
+                storage_entry(4, true),
+                layers,
+                storage_entry(6, false),
+                storage_entry(7, false),
+                storage_entry(8, true),
+            ],
+            ["trace_curved", "trace_undeformed", "trace_volume", "shade"],
+        )?;
+        let [trace_curved, trace_undeformed, trace_volume, shade] = pipelines;
         Ok(Self {
             context,
             hull_pass,
@@ -284,49 +237,16 @@ impl<'a> GpuRenderer<'a> {
             });
             let mut encoder = device.create_command_encoder(&Default::default());
             let size = frame::scene_size(&programs.base);
-            match &hull_buffers {
-                Some(hull_buffers) => self.hull_pass.record(
-                    context,
-                    &mut encoder,
-                    hull_buffers,
-                    &layers,
-                    &scene.camera,
-                    (w, h),
-                    (1e-4 * size, 2.0 * scene.render.max_distance + size),
-                ),
-                None => {
-                    // Nothing to draw: clear the layers to "no crossing".
-                    for layer in 0..2 * HULL_LAYERS {
-                        let view = layers.create_view(&wgpu::TextureViewDescriptor {
-                            dimension: Some(wgpu::TextureViewDimension::D2),
-                            base_array_layer: layer,
-                            array_layer_count: Some(1),
-                            ..Default::default()
-                        });
-                        let _ = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                            label: Some("sinew empty layer"),
-                            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                                view: &view,
-                                depth_slice: None,
-                                resolve_target: None,
-                                ops: wgpu::Operations {
-                                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                                        r: -1.0,
-                                        g: 0.0,
-                                        b: 0.0,
-                                        a: 0.0,
-                                    }),
-                                    store: wgpu::StoreOp::Store,
-                                },
-                            })],
-                            depth_stencil_attachment: None,
-                            timestamp_writes: None,
-                            occlusion_query_set: None,
-                            multiview_mask: None,
-                        });
-                    }
-                }
-            }
+            // Without a hull (the undeformed method) the passes only clear the layers.
+            self.hull_pass.record(
+                context,
+                &mut encoder,
+                hull_buffers.as_ref(),
+                &layers,
+                &scene.camera,
+                (w, h),
+                (1e-4 * size, 2.0 * scene.render.max_distance + size),
+            );
             let mut deform_layers = encoding.layers.clone();
             if deform_layers.is_empty() {
                 deform_layers.push(GpuLayer { kind: 0, offset: 0 });

@@ -18,7 +18,9 @@
 #[cfg(test)]
 mod tests;
 
-use crate::compute::{buffer_with, dispatch_and_read};
+use crate::compute::{
+    buffer_with, compute_pipelines, dispatch_and_read, storage_entry, uniform_entry,
+};
 use crate::context::{GpuContext, GpuError};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Vec3};
@@ -414,55 +416,23 @@ pub struct GpuDeformer<'a> {
     pipeline: wgpu::ComputePipeline,
 }
 
-fn layout_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
 impl<'a> GpuDeformer<'a> {
     /// Builds the kernel on `context`'s device.
     pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
-        let device = &context.device;
-        let source = source();
-        let read = wgpu::BufferBindingType::Storage { read_only: true };
-        let (layout, pipeline) = context.checked("building the deform kernel", || {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("sinew deform"),
-                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
-            });
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("sinew deform"),
-                entries: &[
-                    layout_entry(0, wgpu::BufferBindingType::Uniform),
-                    layout_entry(1, read),
-                    layout_entry(2, read),
-                    layout_entry(3, read),
-                    layout_entry(4, wgpu::BufferBindingType::Storage { read_only: false }),
-                ],
-            });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("sinew deform"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("sinew deform"),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            (layout, pipeline)
-        })?;
+        let (layout, [pipeline]) = compute_pipelines(
+            context,
+            "building the deform kernel",
+            "sinew deform",
+            &source(),
+            &[
+                uniform_entry(0),
+                storage_entry(1, true),
+                storage_entry(2, true),
+                storage_entry(3, true),
+                storage_entry(4, false),
+            ],
+            ["main"],
+        )?;
         Ok(Self {
             context,
             layout,

@@ -11,7 +11,9 @@
 #[cfg(test)]
 mod tests;
 
-use crate::compute::{buffer_with, dispatch_and_read};
+use crate::compute::{
+    buffer_with, compute_pipelines, dispatch_and_read, storage_entry, uniform_entry,
+};
 use crate::context::{GpuContext, GpuError};
 use crate::program::GpuProgram;
 use bytemuck::{Pod, Zeroable};
@@ -51,69 +53,25 @@ pub struct GpuEvaluator<'a> {
     pipeline: wgpu::ComputePipeline,
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
 impl<'a> GpuEvaluator<'a> {
     /// Builds the kernel on `context`'s device.
     pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
-        let device = &context.device;
-        let source = source();
-        let (layout, pipeline) = context.checked("building the eval kernel", || {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("sinew eval"),
-                source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
-            });
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("sinew eval"),
-                entries: &[
-                    uniform_entry(0),
-                    storage_entry(1, true),
-                    storage_entry(2, true),
-                    uniform_entry(3),
-                    storage_entry(4, true),
-                    storage_entry(5, true),
-                    storage_entry(6, false),
-                ],
-            });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("sinew eval"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("sinew eval"),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            (layout, pipeline)
-        })?;
+        let (layout, [pipeline]) = compute_pipelines(
+            context,
+            "building the eval kernel",
+            "sinew eval",
+            &source(),
+            &[
+                uniform_entry(0),
+                storage_entry(1, true),
+                storage_entry(2, true),
+                uniform_entry(3),
+                storage_entry(4, true),
+                storage_entry(5, true),
+                storage_entry(6, false),
+            ],
+            ["main"],
+        )?;
         Ok(Self {
             context,
             layout,
