@@ -14,11 +14,34 @@ use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_gpu::{GpuContext, GpuMethod, GpuRenderer};
 use std::path::Path;
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
 const SIZE: u32 = 128;
 
 fn context() -> GpuContext {
     GpuContext::new().unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Serializes the GPU work of this binary's tests. Measured on lavapipe: the twelve tests take
+/// 46 s one after another (each alone, set-up included) but 175 s run two at a time, as the
+/// software rasterizer's threads and the CPU reference's contend for two cores.
+fn gpu_lock() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    // A failed test poisons the lock; the others still run.
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// The renderer every parity test shares, built once per binary (its six pipelines take ~2.5 s
+/// on lavapipe, longer than most frames here), held with [`gpu_lock`]. Tests that count
+/// pipelines build their own.
+fn shared_renderer() -> (MutexGuard<'static, ()>, &'static GpuRenderer<'static>) {
+    static CONTEXT: OnceLock<GpuContext> = OnceLock::new();
+    static RENDERER: OnceLock<GpuRenderer<'static>> = OnceLock::new();
+    let lock = gpu_lock();
+    let renderer = RENDERER.get_or_init(|| {
+        GpuRenderer::new(CONTEXT.get_or_init(context)).unwrap_or_else(|e| panic!("{e}"))
+    });
+    (lock, renderer)
 }
 
 fn load(name: &str) -> Scene {
@@ -73,9 +96,8 @@ fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method, gpu_method: Gp
 }
 
 fn assert_parity(name: &str, method: Method, gpu_method: GpuMethod) {
-    let context = context();
-    let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
-    let p = parity(&renderer, name, method, gpu_method);
+    let (_gpu, renderer) = shared_renderer();
+    let p = parity(renderer, name, method, gpu_method);
     assert!(
         p.mismatch <= 0.002,
         "{name}: hit/miss differs on {:.3} %",
@@ -154,9 +176,19 @@ fn small_step_matches_the_cpu() {
 
 #[test]
 fn a_moved_brush_rebuilds_no_pipeline() {
+    let _gpu = gpu_lock();
     let context = context();
+    assert_eq!(
+        context.pipelines_built(),
+        0,
+        "a fresh context has built nothing"
+    );
     let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
     let built = renderer.pipelines_built();
+    assert_eq!(
+        built, 6,
+        "a renderer builds its six pipelines, counted where they are made"
+    );
     let mut scene = load("bent-bar");
     scene.render.width = 32;
     scene.render.height = 32;
@@ -193,6 +225,7 @@ fn volume_matches_the_cpu() {
 
 #[test]
 fn the_cli_renders_on_the_gpu_and_reports_its_counts() {
+    let _gpu = gpu_lock();
     let dir = std::env::temp_dir().join(format!("sinew-gpu-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/deformed/bent-bar.ron");
@@ -265,8 +298,7 @@ fn bent_bar_with_edits() -> Scene {
 
 #[test]
 fn deformed_space_brushes_match_the_cpu() {
-    let context = context();
-    let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
+    let (_gpu, renderer) = shared_renderer();
     let scene = bent_bar_with_edits();
     let curve = CurveOptions::default();
     let settings = NlstSettings::default();

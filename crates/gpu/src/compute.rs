@@ -156,14 +156,16 @@ pub(crate) fn compute_pipelines<const N: usize>(
             immediate_size: 0,
         });
         let pipelines = entry_points.map(|entry_point| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry_point),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry_point),
-                compilation_options: Default::default(),
-                cache: None,
-            })
+            context.pipeline_created(device.create_compute_pipeline(
+                &wgpu::ComputePipelineDescriptor {
+                    label: Some(entry_point),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry_point),
+                    compilation_options: Default::default(),
+                    cache: None,
+                },
+            ))
         });
         (layout, pipelines)
     })

@@ -1,6 +1,7 @@
 //! Headless device set-up: one adapter, its device and queue.
 
 use std::fmt;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// What the GPU path can fail with.
 #[derive(Debug, thiserror::Error)]
@@ -42,6 +43,8 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     /// The queue commands are submitted to.
     pub queue: wgpu::Queue,
+    /// Pipelines created on `device` through [`GpuContext::pipeline_created`].
+    pipelines_built: AtomicU32,
 }
 
 impl fmt::Debug for GpuContext {
@@ -79,6 +82,7 @@ impl GpuContext {
             adapter,
             device,
             queue,
+            pipelines_built: AtomicU32::new(0),
         })
     }
 
@@ -95,6 +99,20 @@ impl GpuContext {
     /// The adapter wgpu picked.
     pub fn adapter(&self) -> &wgpu::Adapter {
         &self.adapter
+    }
+
+    /// How many compute and render pipelines sinew has created on this context's device. Every
+    /// pipeline the crate builds is counted where it is created, so a test can tell whether a
+    /// frame rebuilt one.
+    pub fn pipelines_built(&self) -> u32 {
+        self.pipelines_built.load(Ordering::Relaxed)
+    }
+
+    /// Counts one pipeline creation and passes `pipeline` through; wrap every
+    /// `create_*_pipeline` call in it.
+    pub(crate) fn pipeline_created<P>(&self, pipeline: P) -> P {
+        self.pipelines_built.fetch_add(1, Ordering::Relaxed);
+        pipeline
     }
 
     /// Runs `f` inside a validation error scope and turns a wgpu error into [`GpuError::Wgpu`].

@@ -30,14 +30,24 @@ use sinew_core::deform::{
 use sinew_gpu::{GpuContext, GpuDeformStack, GpuDeformer};
 use std::sync::Arc;
 
+use std::sync::OnceLock;
+
 const POINTS: usize = 4096;
 const TOLERANCE: f32 = 1e-4;
 
-fn context() -> GpuContext {
-    match GpuContext::new() {
-        Ok(context) => context,
-        Err(error) => panic!("{error}"),
-    }
+/// The context every test of this binary shares (one device, as an application holds).
+fn context() -> &'static GpuContext {
+    static CONTEXT: OnceLock<GpuContext> = OnceLock::new();
+    CONTEXT.get_or_init(|| GpuContext::new().unwrap_or_else(|error| panic!("{error}")))
+}
+
+/// The kernel every test shares: its pipeline is built once per test binary.
+fn shared_deformer() -> &'static GpuDeformer<'static> {
+    static KERNEL: OnceLock<GpuDeformer<'static>> = OnceLock::new();
+    KERNEL.get_or_init(|| {
+        let context = context();
+        GpuDeformer::new(context).expect("deform kernel builds")
+    })
 }
 
 /// xorshift64*, uniform in [0, 1).
@@ -121,12 +131,12 @@ fn case(name: impl Into<String>, deformers: Vec<Deformer>, lo: Vec3, hi: Vec3) -
 /// Evaluates every case on both sides and checks the tolerance.
 fn check(group: &str, cases: &[Case]) {
     let context = context();
-    let deformer = GpuDeformer::new(&context).expect("deform kernel builds");
+    let deformer = shared_deformer();
     let mut failures = Vec::new();
     for (seed, case) in cases.iter().enumerate() {
         let mut rng = Rng::new(seed as u64 + 101);
         let points: Vec<Vec3> = (0..POINTS).map(|_| rng.vec(case.lo, case.hi)).collect();
-        let stack = GpuDeformStack::with_weights(&context, &case.deformers, &case.weights)
+        let stack = GpuDeformStack::with_weights(context, &case.deformers, &case.weights)
             .expect("stack uploads");
         assert_eq!(stack.len(), case.deformers.len());
         let gpu = deformer.eval(&stack, &points).expect("GPU eval");
@@ -448,8 +458,8 @@ fn skins_match_the_cpu() {
 #[test]
 fn empty_stack_is_the_identity_and_skins_need_weights() {
     let context = context();
-    let deformer = GpuDeformer::new(&context).expect("deform kernel builds");
-    let stack = GpuDeformStack::new(&context, &[]).expect("empty stack uploads");
+    let deformer = shared_deformer();
+    let stack = GpuDeformStack::new(context, &[]).expect("empty stack uploads");
     assert!(stack.is_empty());
     let points = [Vec3::new(1.0, -2.0, 3.5), Vec3::ZERO];
     let out = deformer.eval(&stack, &points).expect("GPU eval");
@@ -459,6 +469,6 @@ fn empty_stack_is_the_identity_and_skins_need_weights() {
     }
     assert!(deformer.eval(&stack, &[]).expect("no points").is_empty());
     let skin = Deformer::Skin(Default::default());
-    let error = GpuDeformStack::new(&context, &[skin]).unwrap_err();
+    let error = GpuDeformStack::new(context, &[skin]).unwrap_err();
     assert!(error.to_string().contains("weight field"), "{error}");
 }

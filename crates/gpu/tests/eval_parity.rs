@@ -17,13 +17,23 @@ use sinew_core::scene::Scene;
 use sinew_core::validate::FieldPath;
 use sinew_gpu::{GpuContext, GpuEvaluator, GpuProgram};
 
+use std::sync::OnceLock;
+
 const POINTS: usize = 4096;
 
-fn context() -> GpuContext {
-    match GpuContext::new() {
-        Ok(context) => context,
-        Err(error) => panic!("{error}"),
-    }
+/// The context every test of this binary shares (one device, as an application holds).
+fn context() -> &'static GpuContext {
+    static CONTEXT: OnceLock<GpuContext> = OnceLock::new();
+    CONTEXT.get_or_init(|| GpuContext::new().unwrap_or_else(|error| panic!("{error}")))
+}
+
+/// The kernel every test shares: its pipeline is built once per test binary.
+fn shared_evaluator() -> &'static GpuEvaluator<'static> {
+    static KERNEL: OnceLock<GpuEvaluator<'static>> = OnceLock::new();
+    KERNEL.get_or_init(|| {
+        let context = context();
+        GpuEvaluator::new(context).expect("eval kernel builds")
+    })
 }
 
 /// Deterministic points in the program's bounds grown by half their size (and at most ±4).
@@ -79,11 +89,11 @@ fn compare(cpu: &[(f32, Vec3)], gpu: &[(f32, Vec3)]) -> Diff {
 /// Evaluates every case on both sides and checks the tolerance; returns the worst difference.
 fn check_programs(group: &str, cases: &[(&str, Program)]) {
     let context = context();
-    let evaluator = GpuEvaluator::new(&context).expect("eval kernel builds");
+    let evaluator = shared_evaluator();
     let mut worst = Diff::default();
     for (seed, (name, program)) in cases.iter().enumerate() {
         let points = sample_points(program, seed as u64 + 1);
-        let gpu_program = GpuProgram::new(&context, program).expect("program uploads");
+        let gpu_program = GpuProgram::new(context, program).expect("program uploads");
         let gpu = evaluator.eval(&gpu_program, &points).expect("GPU eval");
         let mut cpu_eval = program.evaluator::<1>();
         let cpu: Vec<_> = points.iter().map(|&p| cpu_eval.distance_color(p)).collect();
@@ -332,8 +342,8 @@ fn input_matches_the_cpu() {
         .collect();
 
     let context = context();
-    let evaluator = GpuEvaluator::new(&context).expect("eval kernel builds");
-    let gpu_program = GpuProgram::new(&context, &program).expect("program uploads");
+    let evaluator = shared_evaluator();
+    let gpu_program = GpuProgram::new(context, &program).expect("program uploads");
     let gpu = evaluator
         .eval_with_input(&gpu_program, &points, &inputs)
         .expect("GPU eval");
@@ -364,18 +374,18 @@ fn constant_updates_need_no_rebuild() {
     let program = compile(&[placed(Shape::Sphere { radius: 0.8 })]);
     let moved = compile(&[placed(Shape::Sphere { radius: 0.5 }).at(Vec3::new(1.0, 0.0, 0.0))]);
     let context = context();
-    let evaluator = GpuEvaluator::new(&context).expect("eval kernel builds");
-    let gpu_program = GpuProgram::new(&context, &program).expect("program uploads");
+    let evaluator = shared_evaluator();
+    let gpu_program = GpuProgram::new(context, &program).expect("program uploads");
     assert!(gpu_program.same_topology(&moved));
     gpu_program
-        .update_consts(&context, &moved.consts)
+        .update_consts(context, &moved.consts)
         .expect("same constant count");
     let points = sample_points(&moved, 5);
     let gpu = evaluator.eval(&gpu_program, &points).expect("GPU eval");
     let cpu: Vec<_> = points.iter().map(|&p| moved.distance_color(p)).collect();
     let diff = compare(&cpu, &gpu);
     assert!(diff.distance <= 1e-4 && diff.color <= 1e-4, "{diff:?}");
-    assert!(gpu_program.update_consts(&context, &[1.0]).is_err());
+    assert!(gpu_program.update_consts(context, &[1.0]).is_err());
 }
 
 #[test]

@@ -53,7 +53,10 @@ pub enum Shape {
         /// Half the height.
         half_height: f32,
     },
-    /// Ring in the XZ plane. Exact distance.
+    /// Ring in the XZ plane. Exact distance while `minor_radius < major_radius`. A spindle or
+    /// horn torus (`minor_radius ≥ major_radius`, the tube reaching the axis) is allowed: its
+    /// field is exact outside and a 1-Lipschitz bound inside, shallower than the true depth where
+    /// the tube overlaps itself.
     Torus {
         /// Distance from the centre to the middle of the tube.
         major_radius: f32,

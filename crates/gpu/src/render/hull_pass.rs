@@ -209,8 +209,9 @@ impl HullPass {
                     cache: None,
                 })
             };
-            let entries = pipeline(wgpu::Face::Back, "sinew hull entries");
-            let exits = pipeline(wgpu::Face::Front, "sinew hull exits");
+            let entries =
+                context.pipeline_created(pipeline(wgpu::Face::Back, "sinew hull entries"));
+            let exits = context.pipeline_created(pipeline(wgpu::Face::Front, "sinew hull exits"));
             let empty = device
                 .create_texture(&wgpu::TextureDescriptor {
                     label: Some("sinew no previous layer"),

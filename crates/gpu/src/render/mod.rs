@@ -40,7 +40,6 @@ use sinew_core::deform::{DeformerStack, SharedWeights};
 use sinew_core::image::{Render, Termination};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, curved_hull, volume_hull};
-use std::cell::Cell;
 use std::time::{Duration, Instant};
 
 /// The NLST kernel's entry point and bindings.
@@ -94,7 +93,6 @@ pub struct GpuRenderer<'a> {
     trace_undeformed: wgpu::ComputePipeline,
     trace_volume: wgpu::ComputePipeline,
     shade: wgpu::ComputePipeline,
-    pipelines_built: Cell<u32>,
 }
 
 impl<'a> GpuRenderer<'a> {
@@ -138,14 +136,14 @@ impl<'a> GpuRenderer<'a> {
             trace_undeformed,
             trace_volume,
             shade,
-            pipelines_built: Cell::new(6),
         })
     }
 
-    /// Pipelines built so far (six at creation: hull entries and exits, the three trace passes
-    /// and the shading pass). Rendering never builds more, whatever the scene.
+    /// Pipelines built so far on this renderer's context ([`GpuContext::pipelines_built`]): six
+    /// for a renderer alone (hull entries and exits, the three trace passes and the shading
+    /// pass). Rendering builds none, whatever the scene.
     pub fn pipelines_built(&self) -> u32 {
-        self.pipelines_built.get()
+        self.context.pipelines_built()
     }
 
     /// The adapter's name.
