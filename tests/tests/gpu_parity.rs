@@ -12,7 +12,7 @@
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
-use sinew_gpu::{GpuContext, GpuMethod, GpuRenderer};
+use sinew_gpu::{GpuContext, GpuRenderer};
 use std::path::Path;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
@@ -61,16 +61,17 @@ struct Parity {
     mismatch: f64,
     p99: f64,
     evals_ratio: f64,
+    psnr_db: f64,
 }
 
-fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method, gpu_method: GpuMethod) -> Parity {
+fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method) -> Parity {
     let scene = load(name);
     let weights = sinew_editor::weights_for(name);
     let curve = CurveOptions::default();
     let cpu = render_scene(&scene, method, &curve, &weights, &|_| {})
         .unwrap_or_else(|e| panic!("{name} on the CPU: {e}"));
     let gpu = renderer
-        .render(&scene, gpu_method, &curve, &weights)
+        .render(&scene, method, &curve, &weights)
         .unwrap_or_else(|e| panic!("{name} on the GPU: {e}"));
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
     let as_method = MethodRender {
@@ -83,6 +84,7 @@ fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method, gpu_method: Gp
         mismatch: score.mismatch_pct / 100.0,
         p99: score.depth_p99_rel,
         evals_ratio: mean(&gpu.render.evals) / mean(&cpu.render.evals),
+        psnr_db: score.psnr_db,
     };
     println!(
         "{name} ({}): mismatch {:.4} %, depth p99 {:.5} % of the diagonal, S evals GPU/CPU {:.4}, PSNR {:.1} dB",
@@ -95,9 +97,14 @@ fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method, gpu_method: Gp
     parity
 }
 
-fn assert_parity(name: &str, method: Method, gpu_method: GpuMethod) {
+/// Colour bar for scenes whose shadow rays take the same path on both sides: 60 dB (an RMS
+/// difference of 0.1 % of full scale). Measured 90–99 dB; a wrong shading term (a missing
+/// fresnel, specular or occlusion factor, a swapped light vector) costs far more than 30 dB.
+const PSNR_DB: f64 = 60.0;
+
+fn assert_parity(name: &str, method: Method, min_psnr_db: f64) {
     let (_gpu, renderer) = shared_renderer();
-    let p = parity(renderer, name, method, gpu_method);
+    let p = parity(renderer, name, method);
     assert!(
         p.mismatch <= 0.002,
         "{name}: hit/miss differs on {:.3} %",
@@ -113,65 +120,57 @@ fn assert_parity(name: &str, method: Method, gpu_method: GpuMethod) {
         "{name}: S evaluations GPU/CPU = {:.3}",
         p.evals_ratio
     );
+    assert!(
+        p.psnr_db >= min_psnr_db,
+        "{name}: colour PSNR {:.1} dB < {min_psnr_db} dB",
+        p.psnr_db
+    );
 }
 
-fn nlst() -> (Method, GpuMethod) {
-    let settings = NlstSettings::default();
-    (Method::Nlst(settings), GpuMethod::Nlst(settings))
+fn nlst() -> Method {
+    Method::Nlst(NlstSettings::default())
 }
 
 #[test]
 fn twisted_bar_matches_the_cpu() {
-    let (m, g) = nlst();
-    assert_parity("twisted-bar", m, g);
+    assert_parity("twisted-bar", nlst(), PSNR_DB);
 }
 
 #[test]
 fn bent_bar_matches_the_cpu() {
-    let (m, g) = nlst();
-    assert_parity("bent-bar", m, g);
+    assert_parity("bent-bar", nlst(), PSNR_DB);
 }
 
 #[test]
 fn kelvinlet_creature_matches_the_cpu() {
-    let (m, g) = nlst();
-    assert_parity("creature-grab", m, g);
+    assert_parity("creature-grab", nlst(), PSNR_DB);
 }
 
 #[test]
 fn ffd_creature_matches_the_cpu() {
-    let (m, g) = nlst();
-    assert_parity("creature-ffd", m, g);
+    assert_parity("creature-ffd", nlst(), PSNR_DB);
 }
 
 #[test]
 fn nlst_plus_matches_the_cpu() {
-    let settings = NlstSettings::plus();
-    assert_parity(
-        "twisted-bar",
-        Method::Nlst(settings),
-        GpuMethod::Nlst(settings),
-    );
+    assert_parity("twisted-bar", Method::Nlst(NlstSettings::plus()), PSNR_DB);
 }
 
 #[test]
 fn skinned_arm_matches_the_cpu() {
-    let (m, g) = nlst();
-    assert_parity("arm-skin", m, g);
+    // The GPU follows shadow rays along their curve everywhere while the CPU skips the gaps
+    // between hull intervals (docs/gpu.md), so a few shadow edges differ: measured 42 dB.
+    assert_parity("arm-skin", nlst(), 38.0);
 }
 
 #[test]
 fn undeformed_matches_the_cpu() {
-    assert_parity("creature-grab", Method::Undeformed, GpuMethod::Undeformed);
+    assert_parity("creature-grab", Method::Undeformed, PSNR_DB);
 }
 
 #[test]
 fn small_step_matches_the_cpu() {
-    assert_parity(
-        "bent-bar",
-        Method::SmallStep { step_scale: 0.5 },
-        GpuMethod::Naive { step_scale: 0.5 },
-    );
+    assert_parity("bent-bar", Method::SmallStep { step_scale: 0.5 }, PSNR_DB);
 }
 
 #[test]
@@ -193,7 +192,7 @@ fn a_moved_brush_rebuilds_no_pipeline() {
     scene.render.width = 32;
     scene.render.height = 32;
     let curve = CurveOptions::default();
-    let (_, gpu) = nlst();
+    let gpu = nlst();
     let before = renderer.render(&scene, gpu, &curve, &[]).unwrap();
     // A numbers-only change: the first brush grows.
     let brush = &mut scene.brushes[0];
@@ -216,11 +215,7 @@ fn a_moved_brush_rebuilds_no_pipeline() {
 #[test]
 fn volume_matches_the_cpu() {
     let settings = sinew_core::trace::volume::VolumeSettings::default();
-    assert_parity(
-        "creature-grab",
-        Method::Volume(settings),
-        GpuMethod::Volume(settings),
-    );
+    assert_parity("creature-grab", Method::Volume(settings), PSNR_DB);
 }
 
 #[test]
@@ -304,7 +299,7 @@ fn deformed_space_brushes_match_the_cpu() {
     let settings = NlstSettings::default();
     let cpu = render_scene(&scene, Method::Nlst(settings), &curve, &[], &|_| {}).unwrap();
     let gpu = renderer
-        .render(&scene, GpuMethod::Nlst(settings), &curve, &[])
+        .render(&scene, Method::Nlst(settings), &curve, &[])
         .unwrap();
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
     let as_method = MethodRender {
@@ -322,10 +317,15 @@ fn deformed_space_brushes_match_the_cpu() {
     );
     assert!(score.mismatch_pct <= 0.2, "{}", score.mismatch_pct);
     assert!(score.depth_p99_rel <= 0.0005, "{}", score.depth_p99_rel);
+    assert!(
+        score.psnr_db >= PSNR_DB,
+        "colour PSNR {:.1} dB",
+        score.psnr_db
+    );
     assert!((ratio - 1.0).abs() <= 0.05, "{ratio}");
     // The edits must show: the far ball is hit by some pixels, which the bar alone never is.
     let plain = renderer
-        .render(&load("bent-bar"), GpuMethod::Nlst(settings), &curve, &[])
+        .render(&load("bent-bar"), Method::Nlst(settings), &curve, &[])
         .unwrap();
     let hits = |r: &sinew_core::image::Render| r.depth.iter().filter(|d| d.is_finite()).count();
     assert!(hits(&gpu.render) > hits(&plain.render));

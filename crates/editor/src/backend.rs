@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use sinew_core::deform::SharedWeights;
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
-use sinew_gpu::{GpuContext, GpuMethod, GpuRenderer};
+use sinew_gpu::{GpuContext, GpuRenderer};
 
 /// Where a render runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -23,28 +23,13 @@ pub enum Backend {
     Cpu,
 }
 
-/// The GPU form of `method`, or why it has none.
-pub fn gpu_method(method: Method) -> Result<GpuMethod, String> {
-    match method {
-        Method::Undeformed => Ok(GpuMethod::Undeformed),
-        Method::Nlst(settings) => Ok(GpuMethod::Nlst(settings)),
-        Method::Naive => Ok(GpuMethod::Naive { step_scale: 1.0 }),
-        Method::SmallStep { step_scale } => Ok(GpuMethod::Naive { step_scale }),
-        Method::Volume(settings) => Ok(GpuMethod::Volume(settings)),
-        other => Err(format!(
-            "method {} runs on the CPU only (the GPU renders undeformed, naive, small-step, nlst, nlst-plus and volume)",
-            other.name()
-        )),
-    }
-}
-
 /// Opens the GPU when `backend` asks for it and `method` runs there: `Ok(None)` means render on
 /// the CPU (with `auto`, after saying why on stderr).
 pub fn open(backend: Backend, method: Method) -> Result<Option<GpuContext>> {
     if backend == Backend::Cpu {
         return Ok(None);
     }
-    if let Err(why) = gpu_method(method) {
+    if let Err(why) = sinew_gpu::runs_on_gpu(method) {
         if backend == Backend::Auto {
             eprintln!("rendering on the CPU: {why}");
             return Ok(None);
@@ -90,9 +75,8 @@ pub fn render(
     let Some(renderer) = gpu else {
         return Ok(render_scene(scene, method, curve, weights, progress)?);
     };
-    let gpu_method = gpu_method(method).map_err(anyhow::Error::msg)?;
     let frame = renderer
-        .render(scene, gpu_method, curve, weights)
+        .render(scene, method, curve, weights)
         .with_context(|| format!("on the GPU ({})", renderer.adapter_name()))?;
     progress(scene.render.height);
     let fold_over_pixels = frame

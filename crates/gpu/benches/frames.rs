@@ -18,7 +18,7 @@ use sinew_core::rig::{default_cache_dir, pose_scene, scene_weights};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
-use sinew_gpu::{GpuContext, GpuMethod, GpuRenderer};
+use sinew_gpu::{GpuContext, GpuRenderer};
 use std::path::Path;
 use std::time::Duration;
 
@@ -74,14 +74,13 @@ fn bench(c: &mut Criterion, width: u32, height: u32) {
     for (name, mut scene, weights) in scenes() {
         scene.render.width = width;
         scene.render.height = height;
-        let (method, gpu_method) = if scene.deformers.is_empty() {
-            (Method::Undeformed, GpuMethod::Undeformed)
+        let method = if scene.deformers.is_empty() {
+            Method::Undeformed
         } else {
-            let s = NlstSettings::default();
-            (Method::Nlst(s), GpuMethod::Nlst(s))
+            Method::Nlst(NlstSettings::default())
         };
         let frame = renderer
-            .render(&scene, gpu_method, &curve, &weights)
+            .render(&scene, method, &curve, &weights)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         println!(
             "{name} {width}x{height}: hull {:.1} ms (CPU), GPU {:.1} ms, {} hull triangles ({adapter})",
@@ -90,11 +89,7 @@ fn bench(c: &mut Criterion, width: u32, height: u32) {
             frame.triangles
         );
         group.bench_function(format!("{name}/gpu"), |b| {
-            b.iter(|| {
-                renderer
-                    .render(&scene, gpu_method, &curve, &weights)
-                    .unwrap()
-            })
+            b.iter(|| renderer.render(&scene, method, &curve, &weights).unwrap())
         });
         group.bench_function(format!("{name}/cpu"), |b| {
             b.iter(|| render_scene(&scene, method, &curve, &weights, &|_| {}).unwrap())

@@ -27,6 +27,12 @@ pub enum GpuError {
     /// Waiting for the GPU or mapping a buffer back failed.
     #[error("reading GPU results back failed: {0}")]
     Readback(String),
+    /// The method runs on the CPU only (its name is given).
+    #[error(
+        "method {0} runs on the CPU only (the GPU renders undeformed, naive, small-step, nlst, \
+         nlst-plus and volume); use --backend cpu"
+    )]
+    CpuOnly(&'static str),
     /// The request does not fit the program or the device (stack depth, constant count, size).
     #[error("{0}")]
     Invalid(String),

@@ -29,4 +29,4 @@ pub use context::{GpuContext, GpuError};
 pub use kernels::deform::{DeformKind, GpuDeformStack, GpuDeformer};
 pub use kernels::eval::GpuEvaluator;
 pub use program::{GpuInstr, GpuProgram, ProgramHeader};
-pub use render::{GpuMethod, GpuRender, GpuRenderer};
+pub use render::{GpuRender, GpuRenderer, runs_on_gpu};

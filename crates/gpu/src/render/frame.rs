@@ -10,16 +10,19 @@ use glam::Vec3;
 use sinew_core::image::Termination;
 use sinew_core::ir::Program;
 use sinew_core::scene::Scene;
+use sinew_core::trace::method::Method;
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_core::trace::volume::VolumeSettings;
 
 use super::programs::PackedPrograms;
+use crate::GpuError;
 
-/// What the NLST pass traces.
+/// What the NLST pass traces: the kernel's form of a [`Method`] that runs on the GPU.
+///
+/// There is one method enum for both backends ([`Method`]); this is only its GPU encoding, and its
+/// `METHOD_*` tags in WGSL are generated from [`KernelMethod::NAMES`] ([`method_prelude`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum GpuMethod {
-    /// Plain sphere tracing of S from its bounds (deformers and edits ignored).
-    Undeformed,
+pub(crate) enum KernelMethod {
     /// Non-linear sphere tracing from the hull (`nlst`, or `nlst-plus` with drift correction).
     Nlst(NlstSettings),
     /// One Euler step per evaluation of S, scaled by `step_scale` (`naive` at 1, `small-step`).
@@ -27,25 +30,61 @@ pub enum GpuMethod {
         /// Fraction of the safe step taken.
         step_scale: f32,
     },
+    /// Plain sphere tracing of S from its bounds (deformers and edits ignored).
+    Undeformed,
     /// Volume mode: the density ρ(x̂)/det J integrated along the curved rays.
     Volume(VolumeSettings),
 }
 
-impl GpuMethod {
-    /// The `METHOD_*` tag the kernel switches on.
-    fn tag(self) -> u32 {
-        match self {
-            GpuMethod::Nlst(_) => 0,
-            GpuMethod::Naive { .. } => 1,
-            GpuMethod::Undeformed => 2,
-            GpuMethod::Volume(_) => 3,
+impl KernelMethod {
+    /// The WGSL names of the tags, in tag order.
+    pub(crate) const NAMES: [&'static str; 4] = ["NLST", "NAIVE", "UNDEFORMED", "VOLUME"];
+
+    /// The kernel form of `method`, or [`GpuError::CpuOnly`] for the methods only the CPU runs
+    /// (`mesh`, `ground-truth`).
+    pub(crate) fn new(method: Method) -> Result<Self, GpuError> {
+        match method {
+            Method::Undeformed => Ok(Self::Undeformed),
+            Method::Nlst(settings) => Ok(Self::Nlst(settings)),
+            Method::Naive => Ok(Self::Naive { step_scale: 1.0 }),
+            Method::SmallStep { step_scale } => Ok(Self::Naive { step_scale }),
+            Method::Volume(settings) => Ok(Self::Volume(settings)),
+            Method::Mesh { .. } | Method::GroundTruth => Err(GpuError::CpuOnly(method.name())),
         }
     }
 
-    /// Whether the method starts from the hull (and so needs the raster pass).
-    pub fn uses_hull(self) -> bool {
-        !matches!(self, GpuMethod::Undeformed)
+    /// The name of its `METHOD_*` constant.
+    fn name(self) -> &'static str {
+        match self {
+            Self::Nlst(_) => "NLST",
+            Self::Naive { .. } => "NAIVE",
+            Self::Undeformed => "UNDEFORMED",
+            Self::Volume(_) => "VOLUME",
+        }
     }
+
+    /// The `METHOD_*` tag the kernel switches on: the index of its name in [`Self::NAMES`].
+    fn tag(self) -> u32 {
+        let name = self.name();
+        Self::NAMES
+            .iter()
+            .position(|n| *n == name)
+            .expect("every kernel method is named") as u32
+    }
+
+    /// Whether the method starts from the hull (and so needs the raster pass).
+    pub(crate) fn uses_hull(self) -> bool {
+        !matches!(self, Self::Undeformed)
+    }
+}
+
+/// The WGSL constants `METHOD_*`, generated from [`KernelMethod::NAMES`].
+pub fn method_prelude() -> String {
+    let mut out = String::from("// Generated from KernelMethod::NAMES; do not edit.\n");
+    for (index, name) in KernelMethod::NAMES.iter().enumerate() {
+        out.push_str(&format!("const METHOD_{name}: u32 = {index}u;\n"));
+    }
+    out
 }
 
 /// The NLST pass's uniform. Keep in sync with `struct Frame` in `nlst.wgsl`.
@@ -120,10 +159,10 @@ pub(crate) fn scene_size(program: &Program) -> f32 {
 impl Frame {
     /// The uniform for rendering `scene` (compiled into `programs`) with `method`, `deformers`
     /// layers and `hull_layers` hull layers per kind.
-    pub fn new(
+    pub(crate) fn new(
         scene: &Scene,
         programs: &PackedPrograms,
-        method: GpuMethod,
+        method: KernelMethod,
         deformers: u32,
         hull_layers: u32,
     ) -> Self {
@@ -139,15 +178,15 @@ impl Frame {
         let size = scene_size(base);
         let edits = programs.edits.as_ref();
         let nlst = match method {
-            GpuMethod::Nlst(s) => s,
+            KernelMethod::Nlst(s) => s,
             _ => NlstSettings::default(),
         };
         let step_scale = match method {
-            GpuMethod::Naive { step_scale } => step_scale,
+            KernelMethod::Naive { step_scale } => step_scale,
             _ => 1.0,
         };
         let (shade_lipschitz, gap_lipschitz) = match method {
-            GpuMethod::Undeformed => (base.lipschitz, 1.0),
+            KernelMethod::Undeformed => (base.lipschitz, 1.0),
             _ => (
                 base.lipschitz.max(edits.map_or(0.0, |p| p.lipschitz)),
                 edits.map_or(1.0, |p| p.lipschitz.max(1e-6)),
@@ -178,8 +217,8 @@ impl Frame {
             ],
             flags: [
                 nlst.max_substeps,
-                u32::from(!matches!(method, GpuMethod::Nlst(_)) || nlst.newton_start),
-                u32::from(matches!(method, GpuMethod::Nlst(_)) && nlst.drift_correction),
+                u32::from(!matches!(method, KernelMethod::Nlst(_)) || nlst.newton_start),
+                u32::from(matches!(method, KernelMethod::Nlst(_)) && nlst.drift_correction),
                 method.tag(),
             ],
             programs: [

@@ -29,7 +29,8 @@ mod programs;
 mod tests;
 mod volume;
 
-pub use frame::{Frame, GpuMethod, Hit, Pixel, termination_name, termination_prelude};
+pub(crate) use frame::KernelMethod;
+pub use frame::{Frame, Hit, Pixel, method_prelude, termination_name, termination_prelude};
 pub use hull_pass::{HULL_LAYERS, HullBuffers, HullPass, RasterParams};
 pub use programs::PackedPrograms;
 
@@ -39,7 +40,7 @@ use crate::kernels::deform::{DeformEncoding, GpuLayer};
 use sinew_core::deform::{DeformerStack, SharedWeights};
 use sinew_core::image::{Render, Termination};
 use sinew_core::scene::Scene;
-use sinew_core::trace::method::{CurveOptions, curved_hull, volume_hull};
+use sinew_core::trace::method::{CurveOptions, Method, curved_hull, volume_hull};
 use std::time::{Duration, Instant};
 
 /// The NLST kernel's entry point and bindings.
@@ -55,6 +56,7 @@ pub fn nlst_source() -> String {
     for part in [
         crate::kernels::deform::prelude().as_str(),
         termination_prelude().as_str(),
+        method_prelude().as_str(),
         crate::kernels::SDF_WGSL,
         crate::kernels::deform::DEFORM_LIB_WGSL,
         NLST_WGSL,
@@ -63,6 +65,11 @@ pub fn nlst_source() -> String {
         out.push_str(part);
     }
     out
+}
+
+/// Whether the GPU renderer runs `method`; the error says why not and what to use instead.
+pub fn runs_on_gpu(method: Method) -> Result<(), GpuError> {
+    KernelMethod::new(method).map(|_| ())
 }
 
 /// A GPU frame and what it cost.
@@ -158,10 +165,11 @@ impl<'a> GpuRenderer<'a> {
     pub fn render(
         &self,
         scene: &Scene,
-        method: GpuMethod,
+        method: Method,
         curve: &CurveOptions,
         weights: &[SharedWeights],
     ) -> Result<GpuRender, GpuError> {
+        let method = KernelMethod::new(method)?;
         let invalid = |e: &dyn std::fmt::Display| GpuError::Invalid(e.to_string());
         let base = scene.compile().map_err(|e| invalid(&e))?;
         let edits = scene.compile_edits().map_err(|e| invalid(&e))?;
@@ -176,7 +184,7 @@ impl<'a> GpuRenderer<'a> {
         let (hull, triangles_before) = if method.uses_hull() {
             let stack = DeformerStack::new(deformers, weights).map_err(|e| invalid(&e))?;
             let (hull, before) = match method {
-                GpuMethod::Volume(settings) => {
+                KernelMethod::Volume(settings) => {
                     let hull = volume_hull(&programs.base, &stack, curve, &settings)
                         .map_err(|e| invalid(&e))?;
                     let count = hull.triangle_count() as u64;
@@ -189,7 +197,7 @@ impl<'a> GpuRenderer<'a> {
             (None, 0)
         };
         let mut volume_data = match method {
-            GpuMethod::Volume(settings) => {
+            KernelMethod::Volume(settings) => {
                 volume::encode_volume(&settings, &programs.base, &scene.light)
             }
             _ => Vec::new(),
@@ -356,8 +364,8 @@ impl<'a> GpuRenderer<'a> {
                 pass.set_bind_group(0, &bind_group, &[]);
                 // Volume mode writes its pixels itself; the others trace, then shade.
                 let passes: &[&wgpu::ComputePipeline] = match method {
-                    GpuMethod::Volume(_) => &[&self.trace_volume],
-                    GpuMethod::Undeformed => &[&self.trace_undeformed, &self.shade],
+                    KernelMethod::Volume(_) => &[&self.trace_volume],
+                    KernelMethod::Undeformed => &[&self.trace_undeformed, &self.shade],
                     _ => &[&self.trace_curved, &self.shade],
                 };
                 for pipeline in passes {

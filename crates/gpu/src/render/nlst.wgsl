@@ -60,10 +60,6 @@ struct Pixel {
     counts: vec4<u32>,
 }
 
-const METHOD_NLST: u32 = 0u;
-const METHOD_NAIVE: u32 = 1u;
-const METHOD_UNDEFORMED: u32 = 2u;
-const METHOD_VOLUME: u32 = 3u;
 
 // The value standing for "no deformed shape here" in the edits' input (as the CPU's ABSENT).
 const ABSENT: f32 = 1e30;
