@@ -16,7 +16,7 @@ use sinew_core::ir::{Op, Program, compile_brushes};
 use sinew_core::validate::{FieldPath, Validate};
 
 /// The seed every property test draws from unless `SINEW_FRESH_SEEDS` or `PROPTEST_RNG_SEED` is set.
-const FIXED_SEED: u64 = 0x5EED_0F_F1E1D;
+const FIXED_SEED: u64 = 0x05EE_D0FF_1E1D;
 
 /// `cases` cases from the fixed seed, or from a fresh one when `SINEW_FRESH_SEEDS` is set
 /// (`PROPTEST_RNG_SEED`, read by proptest itself, wins over both).
