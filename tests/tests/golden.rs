@@ -22,7 +22,10 @@ fn compare(name: &str) -> Result<(), String> {
     scene.render.width = SIZE;
     scene.render.height = SIZE;
     let program = scene.compile().map_err(|e| e.to_string())?;
-    let image = render(&RenderJob::from_scene(&scene, &program), &|_| {});
+    let image = render(
+        &RenderJob::from_scene(&scene, &program),
+        &sinew_core::trace::RenderControl::silent(),
+    );
     let rgb = image.to_srgb8();
     let golden_path = root().join("tests/golden").join(format!("{name}.png"));
     if std::env::var_os("UPDATE_GOLDEN").is_some() {

@@ -19,6 +19,7 @@ pub mod gltf;
 pub mod hull;
 pub mod image;
 pub mod ir;
+pub mod live;
 pub mod noise;
 pub mod rig;
 pub mod scene;

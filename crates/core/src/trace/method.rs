@@ -12,14 +12,17 @@ use super::ground_truth::{
 use super::mesh::render_mesh;
 use super::nlst::{CurveMethod, NlstSettings, render_curved};
 use super::volume::{VolumeSettings, render_volume};
-use super::{RenderJob, render};
+use super::{RenderControl, RenderJob, render};
 use crate::brush::CsgOp;
+use crate::camera::Camera;
 use crate::deform::{Deformer, DeformerStack, SharedWeights, StackError};
 use crate::hull::{
     HullError, HullSettings, SubdivisionCriterion, build_hull, extract_isosurface, subdivide,
 };
 use crate::image::Render;
 use crate::ir::CompileError;
+use crate::live::{CompiledScene, CpuTracer, HullStages, TraceError, Tracer, Viewport};
+use crate::scene::RenderSettings;
 use crate::scene::Scene;
 
 /// A rendering method.
@@ -134,6 +137,9 @@ pub enum RenderError {
 }
 
 /// Renders `scene` with `method`; `weights` holds one weight field per skin deformer, in order.
+///
+/// The one-shot form of the live path: it compiles the scene ([`CompiledScene`]), builds its hull
+/// stages ([`HullStages`]) and traces the scene's own view with the [`CpuTracer`].
 pub fn render_scene(
     scene: &Scene,
     method: Method,
@@ -141,10 +147,38 @@ pub fn render_scene(
     weights: &[SharedWeights],
     progress: &(dyn Fn(u32) + Sync),
 ) -> Result<MethodRender, RenderError> {
-    let program = scene.compile()?;
-    let edits = scene.compile_edits()?;
-    let job = RenderJob::from_scene(scene, &program);
-    let stack = DeformerStack::new(&scene.deformers, weights)?;
+    let compiled = CompiledScene::new(scene, weights)?;
+    let mut hulls = HullStages::new(curve.clone());
+    let view = Viewport::of_scene(scene, method);
+    match CpuTracer.trace(&compiled, &mut hulls, &view, &RenderControl::new(progress)) {
+        Ok(render) => Ok(render),
+        Err(TraceError::Render(e)) => Err(e),
+        Err(other) => unreachable!("an uncancelled CPU render fails only to build: {other}"),
+    }
+}
+
+/// Traces `view` of `scene` with `view.method` on the CPU, taking hulls from `hulls` and
+/// reporting to `control`; the body of [`CpuTracer`]. A cancelled render returns
+/// [`TraceError::Cancelled`], never a partial image.
+pub(crate) fn trace_on_cpu(
+    scene: &CompiledScene,
+    hulls: &mut HullStages,
+    view: &Viewport,
+    control: &RenderControl<'_>,
+) -> Result<MethodRender, TraceError> {
+    let method = view.method;
+    let (width, height) = view.traced_size();
+    let job = RenderJob {
+        program: &scene.program,
+        camera: view.camera,
+        light: scene.scene.light.clone(),
+        settings: RenderSettings {
+            width,
+            height,
+            ..scene.scene.render.clone()
+        },
+    };
+    let stack = &scene.stack;
     let mut out = MethodRender {
         render: Render::new(0, 0),
         method,
@@ -155,8 +189,11 @@ pub fn render_scene(
         inverse_failures: 0,
         start_error: None,
     };
+    if control.cancelled() {
+        return Err(TraceError::Cancelled);
+    }
     match method {
-        Method::Undeformed => out.render = render(&job, progress),
+        Method::Undeformed => out.render = render(&job, control),
         Method::Naive | Method::SmallStep { .. } | Method::Nlst(_) => {
             let curve_method = match method {
                 // The same Newton-refined start point as nlst, so the comparison isolates how
@@ -172,10 +209,16 @@ pub fn render_scene(
                 Method::Nlst(settings) => CurveMethod::Nlst(settings),
                 _ => unreachable!("matched above"),
             };
-            let (hull, before) = curved_hull(scene, &program, &stack, curve)?;
+            let (hull, before) = hulls.curved(scene, view).map_err(RenderError::from)?;
             out.triangles_before_subdivision = before;
-            let (render, stats) =
-                render_curved(&job, edits.as_ref(), &stack, &hull, curve_method, progress);
+            let (render, stats) = render_curved(
+                &job,
+                scene.edits.as_ref(),
+                stack,
+                &hull,
+                curve_method,
+                control,
+            );
             out.render = render;
             out.triangles = u64::from(stats.hull_triangles);
             out.deformer_evals_total = stats.deformer_evals_total;
@@ -183,81 +226,123 @@ pub fn render_scene(
             out.start_error = Some(stats.start_error);
         }
         Method::Volume(settings) => {
-            let hull = volume_hull(&program, &stack, curve, &settings)?;
+            let hull = hulls.volume(scene, &settings).map_err(RenderError::from)?;
             out.triangles = hull.triangle_count() as u64;
             out.triangles_before_subdivision = out.triangles;
-            out.render = render_volume(&job, &stack, &hull, &settings, progress);
+            out.render = render_volume(&job, stack, &hull, &settings, control);
         }
         Method::Mesh { resolution } => {
-            let (render, stats) = render_mesh(&job, &stack, resolution)?;
+            let (render, stats) =
+                render_mesh(&job, stack, resolution).map_err(RenderError::from)?;
             out.render = render;
             out.triangles = stats.triangles as u64;
             out.triangles_before_subdivision = out.triangles;
         }
         Method::GroundTruth => {
             let settings = GroundTruthSettings::default();
-            let truth = match scene.deformers.as_slice() {
+            let truth = match scene.scene.deformers.as_slice() {
                 [Deformer::Twist(twist)] => ground_truth_twist_depth(&job, twist, &settings),
-                _ => ground_truth_depth(&job, &stack, &newton_inverse(&stack), &settings),
+                _ => ground_truth_depth(&job, stack, &newton_inverse(stack), &settings),
             };
             out.render = truth.render;
             out.inverse_failures = truth.inverse_failures;
         }
     }
+    if control.cancelled() {
+        return Err(TraceError::Cancelled);
+    }
     Ok(out)
 }
 
 /// The deformed hull the curved-ray methods start from, and its triangle count before
-/// subdivision: the hull of `program` (grown by the deformed-space edits' blend reach), deformed by
-/// `stack`, then subdivided where its linearization error exceeds `curve.subdivision_px` pixels.
-/// The GPU renderer rasterizes the same hull.
+/// subdivision: [`undeformed_curved_hull`] deformed by `stack`, then [`subdivide_for_view`] for
+/// the scene's camera and size. The GPU renderer rasterizes the same hull; a live view gets the
+/// same stages cached from [`HullStages::curved`].
 pub fn curved_hull(
     scene: &Scene,
     program: &crate::ir::Program,
     stack: &DeformerStack,
     curve: &CurveOptions,
 ) -> Result<(crate::hull::HullMesh, u64), HullError> {
-    let mut hull = build_hull(program, &curve.hull)?;
+    let mut hull = undeformed_curved_hull(scene, program, &curve.hull)?;
+    hull.deform(stack);
+    let before = hull.triangle_count() as u64;
+    let size = (scene.render.width, scene.render.height);
+    if curve.subdivision_px > 0.0 && curve.subdivision_levels > 0 {
+        hull = subdivide_for_view(&hull, stack, &scene.camera, size, curve);
+    }
+    Ok((hull, before))
+}
+
+/// The undeformed hull of the curved-ray methods: the offset hull of `program`, grown by the
+/// deformed-space edits' blend reach.
+pub fn undeformed_curved_hull(
+    scene: &Scene,
+    program: &crate::ir::Program,
+    settings: &HullSettings,
+) -> Result<crate::hull::HullMesh, HullError> {
+    let hull = build_hull(program, settings)?;
     let reach = edit_blend_reach(scene);
     if reach > 0.0 {
         // Outside a hull at offset δ + reach, S > 1.25·k for every smoothly unioned edit, so no
         // blend of an edit with the shape reaches past it: there the edits alone give the
         // surface (see `nlst::render_curved`).
-        hull = extract_isosurface(program, curve.hull.resolution, hull.offset + reach)?;
+        return extract_isosurface(program, settings.resolution, hull.offset + reach);
     }
-    hull.deform(stack);
-    let before = hull.triangle_count() as u64;
-    if curve.subdivision_px > 0.0 && curve.subdivision_levels > 0 {
-        let criterion = SubdivisionCriterion::for_camera(
-            &scene.camera,
-            scene.render.width,
-            scene.render.height,
-            curve.subdivision_px,
-            curve.subdivision_levels,
-        );
-        hull = subdivide(&hull, stack, &criterion).0;
-    }
-    Ok((hull, before))
+    Ok(hull)
 }
 
-/// The deformed hull volume mode marches inside: the hull of `program`, grown where needed so it
-/// holds the density's whole support `S < edge/2` ([`VolumeSettings::fits_hull`]), deformed by
-/// `stack` (not subdivided). The GPU renderer rasterizes the same hull.
+/// `hull` (deformed by `stack`) subdivided where its linearization error exceeds
+/// `curve.subdivision_px` pixels of a `size` image seen by `camera`; a copy when subdivision is
+/// off.
+pub fn subdivide_for_view(
+    hull: &crate::hull::HullMesh,
+    stack: &DeformerStack,
+    camera: &Camera,
+    size: (u32, u32),
+    curve: &CurveOptions,
+) -> crate::hull::HullMesh {
+    if curve.subdivision_px <= 0.0 || curve.subdivision_levels == 0 {
+        return hull.clone();
+    }
+    let criterion = SubdivisionCriterion::for_camera(
+        camera,
+        size.0,
+        size.1,
+        curve.subdivision_px,
+        curve.subdivision_levels,
+    );
+    subdivide(hull, stack, &criterion).0
+}
+
+/// The deformed hull volume mode marches inside: [`undeformed_volume_hull`] deformed by `stack`
+/// (not subdivided). The GPU renderer rasterizes the same hull.
 pub fn volume_hull(
     program: &crate::ir::Program,
     stack: &DeformerStack,
     curve: &CurveOptions,
     settings: &VolumeSettings,
 ) -> Result<crate::hull::HullMesh, HullError> {
-    let mut hull = build_hull(program, &curve.hull)?;
+    let mut hull = undeformed_volume_hull(program, curve, settings)?;
+    hull.deform(stack);
+    Ok(hull)
+}
+
+/// The undeformed hull of volume mode: the hull of `program`, grown where needed so it holds the
+/// density's whole support `S < edge/2` ([`VolumeSettings::fits_hull`]).
+pub fn undeformed_volume_hull(
+    program: &crate::ir::Program,
+    curve: &CurveOptions,
+    settings: &VolumeSettings,
+) -> Result<crate::hull::HullMesh, HullError> {
+    let hull = build_hull(program, &curve.hull)?;
     if !settings.fits_hull(&hull) {
-        hull = extract_isosurface(
+        return extract_isosurface(
             program,
             curve.hull.resolution,
             hull.offset.max(0.5 * settings.edge) * 1.05,
-        )?;
+        );
     }
-    hull.deform(stack);
     Ok(hull)
 }
 

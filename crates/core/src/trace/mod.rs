@@ -1,6 +1,7 @@
 //! CPU tracers: plain sphere tracing of the undeformed field ([`sphere`]), shading shared by every
 //! tracer ([`shade`]), and the parallel image loop ([`mod@render`]).
 
+pub mod control;
 pub mod ground_truth;
 pub mod mesh;
 pub mod method;
@@ -10,4 +11,5 @@ pub mod shade;
 pub mod sphere;
 pub mod volume;
 
+pub use control::{CancelToken, RenderControl};
 pub use render::{RenderJob, render};

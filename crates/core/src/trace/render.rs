@@ -1,5 +1,6 @@
 //! The parallel image loop of the CPU sphere tracer: one rayon task per row.
 
+use super::control::RenderControl;
 use super::shade::{ShadeScale, background, shade};
 use super::sphere::{TraceLimits, sphere_trace};
 use crate::camera::Camera;
@@ -7,7 +8,6 @@ use crate::image::{Render, Termination};
 use crate::ir::Program;
 use crate::scene::{Light, RenderSettings, Scene};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Everything a render needs: the compiled field and how to look at it.
 #[derive(Debug, Clone)]
@@ -34,8 +34,9 @@ impl<'a> RenderJob<'a> {
     }
 }
 
-/// Renders by plain sphere tracing; `progress` is called with the number of rows finished.
-pub fn render(job: &RenderJob<'_>, progress: &(dyn Fn(u32) + Sync)) -> Render {
+/// Renders by plain sphere tracing, reporting rows to `control` and skipping the rows left once
+/// it is cancelled.
+pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
     let (w, h) = (job.settings.width, job.settings.height);
     let rays = job.camera.rays(w, h);
     let program = job.program;
@@ -54,7 +55,6 @@ pub fn render(job: &RenderJob<'_>, progress: &(dyn Fn(u32) + Sync)) -> Render {
         lipschitz: program.lipschitz,
     };
     let mut out = Render::new(w, h);
-    let rows_done = AtomicU32::new(0);
     let origin = rays.origin();
     out.color
         .par_chunks_mut(w as usize)
@@ -64,6 +64,9 @@ pub fn render(job: &RenderJob<'_>, progress: &(dyn Fn(u32) + Sync)) -> Render {
         .zip(out.termination.par_chunks_mut(w as usize))
         .enumerate()
         .for_each(|(j, ((((color, depth), evals), shading), term))| {
+            if control.cancelled() {
+                return;
+            }
             let mut e1 = program.evaluator::<1>();
             let mut e4 = program.evaluator::<4>();
             for i in 0..w as usize {
@@ -97,8 +100,7 @@ pub fn render(job: &RenderJob<'_>, progress: &(dyn Fn(u32) + Sync)) -> Render {
                 color[i] = c;
                 shading[i] = se + 5;
             }
-            let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
-            progress(done);
+            control.row_done();
         });
     out
 }

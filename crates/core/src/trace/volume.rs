@@ -22,12 +22,11 @@ use crate::eval::Evaluator;
 use crate::hull::{HullBvh, HullMesh};
 use crate::image::{Render, Termination};
 use crate::noise::{Octave, octaves};
-use crate::trace::RenderJob;
 use crate::trace::nlst::velocity_det;
 use crate::trace::shade::background;
+use crate::trace::{RenderControl, RenderJob};
 use glam::Vec3;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// How the SDF becomes a density, and how finely it is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -346,7 +345,7 @@ pub fn render_volume(
     deform: &(dyn Deform + Sync),
     hull: &HullMesh,
     settings: &VolumeSettings,
-    progress: &(dyn Fn(u32) + Sync),
+    control: &RenderControl<'_>,
 ) -> Render {
     let program = job.program;
     let bvh = HullBvh::build(hull);
@@ -368,7 +367,6 @@ pub fn render_volume(
         emit: light.sky_color + light.color * (light.intensity * settings.key_weight),
     };
     let mut out = Render::new(w, h);
-    let rows_done = AtomicU32::new(0);
     let origin = rays.origin();
     out.color
         .par_chunks_mut(w as usize)
@@ -377,6 +375,9 @@ pub fn render_volume(
         .zip(out.termination.par_chunks_mut(w as usize))
         .enumerate()
         .for_each(|(j, (((color, depth), evals), term))| {
+            if control.cancelled() {
+                return;
+            }
             let mut e1 = program.evaluator::<1>();
             let (mut hits, mut intervals) = (Vec::new(), Vec::new());
             for i in 0..w as usize {
@@ -398,8 +399,7 @@ pub fn render_volume(
                     Termination::Miss
                 };
             }
-            let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
-            progress(done);
+            control.row_done();
         });
     out
 }
@@ -621,7 +621,7 @@ mod tests {
                 ..RenderSettings::default()
             },
         };
-        let r = render_volume(&job, &brush, &hull, &settings, &|_| {});
+        let r = render_volume(&job, &brush, &hull, &settings, &RenderControl::silent());
         assert_eq!(r.stats("volume", 0.0).nan, 0);
         let centre = 16 * 32 + 16;
         assert_eq!(r.termination[centre], Termination::Hit);

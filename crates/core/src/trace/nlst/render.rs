@@ -6,9 +6,9 @@ use crate::deform::Deform;
 use crate::hull::{HullBvh, HullError, HullMesh, HullSettings, build_hull};
 use crate::image::{Render, Termination};
 use crate::ir::Program;
-use crate::trace::RenderJob;
 use crate::trace::shade::{ShadeScale, background, shade};
 use crate::trace::sphere::TraceLimits;
+use crate::trace::{RenderControl, RenderJob};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -62,7 +62,7 @@ pub fn render_curved(
     deform: &(dyn Deform + Sync),
     hull: &HullMesh,
     method: CurveMethod,
-    progress: &(dyn Fn(u32) + Sync),
+    control: &RenderControl<'_>,
 ) -> (Render, NlstStats) {
     let program = job.program;
     let bvh = HullBvh::build(hull);
@@ -93,7 +93,6 @@ pub fn render_curved(
     let light = job.light.clone();
     let mut out = Render::new(w, h);
     let mut start_error = vec![0.0f32; (w * h) as usize];
-    let rows_done = AtomicU32::new(0);
     let deformer_total = AtomicU64::new(0);
     let folds = AtomicU32::new(0);
     let origin = rays.origin();
@@ -106,6 +105,9 @@ pub fn render_curved(
         .zip(start_error.par_chunks_mut(w as usize))
         .enumerate()
         .for_each(|(j, (((((color, depth), evals), shading), term), err))| {
+            if control.cancelled() {
+                return;
+            }
             let mut e1 = program.evaluator::<1>();
             let mut e4 = program.evaluator::<4>();
             let mut edits_eval = edits.map(|p| p.evaluator::<1>());
@@ -278,8 +280,7 @@ pub fn render_curved(
                 shading[i] = se + 5;
             }
             deformer_total.fetch_add(row_deformer, Ordering::Relaxed);
-            let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
-            progress(done);
+            control.row_done();
         });
     let stats = NlstStats {
         hull_triangles: hull.triangle_count() as u32,
@@ -551,7 +552,7 @@ pub fn render_nlst(
     deform: &(dyn Deform + Sync),
     hull_settings: &HullSettings,
     settings: &NlstSettings,
-    progress: &(dyn Fn(u32) + Sync),
+    control: &RenderControl<'_>,
 ) -> Result<(Render, NlstStats), HullError> {
     let mut hull = build_hull(job.program, hull_settings)?;
     hull.deform(deform);
@@ -561,6 +562,6 @@ pub fn render_nlst(
         deform,
         &hull,
         CurveMethod::Nlst(*settings),
-        progress,
+        control,
     ))
 }

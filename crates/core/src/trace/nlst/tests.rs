@@ -7,7 +7,7 @@ use crate::image::Render;
 use crate::ir::{Program, compile_brushes};
 use crate::scene::{Light, RenderSettings};
 use crate::trace::ground_truth::{GroundTruthSettings, ground_truth_twist_depth};
-use crate::trace::{RenderJob, render};
+use crate::trace::{RenderControl, RenderJob, render};
 use crate::validate::FieldPath;
 use std::f32::consts::PI;
 
@@ -68,7 +68,7 @@ fn twisted_bar_matches_closed_form_ground_truth() {
         &twist,
         &HullSettings::default(),
         &NlstSettings::default(),
-        &|_| {},
+        &RenderControl::silent(),
     )
     .unwrap();
     let (w, h) = (job.settings.width, job.settings.height);
@@ -87,7 +87,7 @@ fn twisted_bar_matches_closed_form_ground_truth() {
     let p99 = percentile(errors.clone(), 0.99);
     let hits = nlst.depth.iter().filter(|d| d.is_finite()).count();
     let nlst_evals = nlst.evals.iter().map(|&e| f64::from(e)).sum::<f64>() / f64::from(w * h);
-    let plain = render(&job, &|_| {});
+    let plain = render(&job, &RenderControl::silent());
     let plain_evals = plain.evals.iter().map(|&e| f64::from(e)).sum::<f64>() / f64::from(w * h);
     let over_hits = |r: &Render| {
         let (sum, n) = r
@@ -133,10 +133,10 @@ fn identity_twist_matches_plain_sphere_tracing() {
         &half_turn(0.0),
         &HullSettings::default(),
         &NlstSettings::default(),
-        &|_| {},
+        &RenderControl::silent(),
     )
     .unwrap();
-    let plain = render(&job, &|_| {});
+    let plain = render(&job, &RenderControl::silent());
     let rays = job.camera.rays(job.settings.width, job.settings.height);
     let hit_per_distance = job.settings.hit_threshold * rays.pixel_angle();
     let mut mismatch = 0;

@@ -1,0 +1,202 @@
+//! The hull stages of the curved-ray and volume methods, each cached under the key of what it
+//! depends on.
+//!
+//! | stage | depends on | rebuilt by |
+//! | --- | --- | --- |
+//! | undeformed hull | the field and the hull settings ([`super::StageKeys::undeformed`]) | a brush edit |
+//! | deformed hull | the undeformed hull and the deformers ([`super::StageKeys::deformers`]) | a deformer edit, a pose |
+//! | hull for the view | the deformed hull, the camera and the traced size | a camera move (only while subdivision is on) |
+//!
+//! Each stage holds the key it was built for; asking for a stage whose key is unchanged returns
+//! the cached hull. [`HullBuilds`] counts the builds that really ran.
+
+use super::compiled::CompiledScene;
+use super::viewport::Viewport;
+use crate::camera::Camera;
+use crate::hull::{HullError, HullMesh};
+use crate::trace::method::{
+    CurveOptions, subdivide_for_view, undeformed_curved_hull, undeformed_volume_hull,
+};
+use crate::trace::volume::VolumeSettings;
+use std::hash::{Hash, Hasher};
+use std::sync::Arc;
+
+/// How many times each hull stage was really built (not served from the cache).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct HullBuilds {
+    /// Undeformed hulls extracted from the field (curved and volume).
+    pub undeformed: u32,
+    /// Hulls deformed by the deformer stack.
+    pub deformed: u32,
+    /// Deformed hulls subdivided for a view.
+    pub subdivided: u32,
+}
+
+/// One cached stage: the key it was built for and the hull.
+#[derive(Debug, Clone)]
+struct Stage {
+    key: u64,
+    hull: Arc<HullMesh>,
+}
+
+/// The cached hull stages of one scene being edited and viewed.
+#[derive(Debug, Clone)]
+pub struct HullStages {
+    curve: CurveOptions,
+    undeformed: Option<Stage>,
+    deformed: Option<Stage>,
+    for_view: Option<Stage>,
+    volume_undeformed: Option<Stage>,
+    volume_deformed: Option<Stage>,
+    builds: HullBuilds,
+}
+
+impl HullStages {
+    /// Empty stages that build hulls with `curve`.
+    pub fn new(curve: CurveOptions) -> Self {
+        Self {
+            curve,
+            undeformed: None,
+            deformed: None,
+            for_view: None,
+            volume_undeformed: None,
+            volume_deformed: None,
+            builds: HullBuilds::default(),
+        }
+    }
+
+    /// The options the hulls are built with.
+    pub fn curve(&self) -> &CurveOptions {
+        &self.curve
+    }
+
+    /// How many builds of each stage ran so far.
+    pub fn builds(&self) -> HullBuilds {
+        self.builds
+    }
+
+    /// The deformed hull the curved-ray methods start from for `view`, subdivided for it where
+    /// its linearization error shows, and its triangle count before subdivision. Only the stages
+    /// whose keys changed since the last call are rebuilt.
+    pub fn curved(
+        &mut self,
+        scene: &CompiledScene,
+        view: &Viewport,
+    ) -> Result<(Arc<HullMesh>, u64), HullError> {
+        let curve = &self.curve;
+        let undeformed_key = key_of(|h| {
+            scene.keys.undeformed.hash(h);
+            hash_hull_settings(curve, h);
+        });
+        let undeformed = cached(&mut self.undeformed, undeformed_key, || {
+            self.builds.undeformed += 1;
+            undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull)
+        })?;
+        let deformed_key = key_of(|h| (undeformed_key, scene.keys.deformers).hash(h));
+        let deformed = cached(&mut self.deformed, deformed_key, || {
+            self.builds.deformed += 1;
+            let mut hull = (*undeformed.hull).clone();
+            hull.deform(&scene.stack);
+            Ok(hull)
+        })?;
+        let before = deformed.hull.triangle_count() as u64;
+        if curve.subdivision_px <= 0.0 || curve.subdivision_levels == 0 {
+            return Ok((deformed.hull, before));
+        }
+        let (w, h) = view.traced_size();
+        let view_key = key_of(|hasher| {
+            deformed_key.hash(hasher);
+            hash_camera(&view.camera, hasher);
+            (
+                w,
+                h,
+                curve.subdivision_px.to_bits(),
+                curve.subdivision_levels,
+            )
+                .hash(hasher);
+        });
+        let for_view = cached(&mut self.for_view, view_key, || {
+            self.builds.subdivided += 1;
+            Ok(subdivide_for_view(
+                &deformed.hull,
+                &scene.stack,
+                &view.camera,
+                (w, h),
+                curve,
+            ))
+        })?;
+        Ok((for_view.hull, before))
+    }
+
+    /// The deformed hull volume mode marches inside (not subdivided; view-independent).
+    pub fn volume(
+        &mut self,
+        scene: &CompiledScene,
+        settings: &VolumeSettings,
+    ) -> Result<Arc<HullMesh>, HullError> {
+        let curve = &self.curve;
+        let undeformed_key = key_of(|h| {
+            scene.keys.undeformed.hash(h);
+            hash_hull_settings(curve, h);
+            // Debug text of f32 round-trips exactly: equal text, equal settings.
+            format!("{settings:?}").hash(h);
+        });
+        let undeformed = cached(&mut self.volume_undeformed, undeformed_key, || {
+            self.builds.undeformed += 1;
+            undeformed_volume_hull(&scene.program, curve, settings)
+        })?;
+        let deformed_key = key_of(|h| (undeformed_key, scene.keys.deformers).hash(h));
+        let deformed = cached(&mut self.volume_deformed, deformed_key, || {
+            self.builds.deformed += 1;
+            let mut hull = (*undeformed.hull).clone();
+            hull.deform(&scene.stack);
+            Ok(hull)
+        })?;
+        Ok(deformed.hull)
+    }
+
+    /// The keys the cached undeformed and deformed curved hulls were built for, if any (for
+    /// tests and diagnostics).
+    pub fn cached_keys(&self) -> (Option<u64>, Option<u64>) {
+        (
+            self.undeformed.as_ref().map(|s| s.key),
+            self.deformed.as_ref().map(|s| s.key),
+        )
+    }
+}
+
+/// The stage in `slot` when its key is `key`, else the one `build` makes (stored in `slot`).
+fn cached(
+    slot: &mut Option<Stage>,
+    key: u64,
+    build: impl FnOnce() -> Result<HullMesh, HullError>,
+) -> Result<Stage, HullError> {
+    if let Some(stage) = slot.as_ref().filter(|s| s.key == key) {
+        return Ok(stage.clone());
+    }
+    let hull = build()?;
+    let stage = Stage {
+        key,
+        hull: Arc::new(hull),
+    };
+    *slot = Some(stage.clone());
+    Ok(stage)
+}
+
+fn key_of(f: impl FnOnce(&mut std::collections::hash_map::DefaultHasher)) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    f(&mut h);
+    h.finish()
+}
+
+fn hash_hull_settings(curve: &CurveOptions, h: &mut impl Hasher) {
+    curve.hull.resolution.hash(h);
+    curve.hull.margin.to_bits().hash(h);
+}
+
+fn hash_camera(camera: &Camera, h: &mut impl Hasher) {
+    for v in [camera.eye, camera.target, camera.up] {
+        v.to_array().map(f32::to_bits).hash(h);
+    }
+    camera.fov_y.to_bits().hash(h);
+}

@@ -1,0 +1,35 @@
+//! The seams a live viewport renders through, as values a caller holds across frames:
+//!
+//! ```text
+//! Scene ──CompiledScene::new──→ CompiledScene ──HullStages::curved / ::volume──→ hull
+//!   (authored)                    (program, edits,          (undeformed → deformed → for the view,
+//!                                  deformer stack, keys)      each cached under its own key)
+//!                                        │
+//! Viewport (camera, size, method, quality) ──Tracer::trace──→ MethodRender (image, depth, counts)
+//! ```
+//!
+//! - [`CompiledScene`] compiles what a person authored once; its [`StageKeys`] say which derived
+//!   stage a change invalidates.
+//! - [`HullStages`] keeps each hull stage with the key it was built for and rebuilds only the
+//!   stages whose key changed: a camera orbit rebuilds no undeformed or deformed hull, a deformer
+//!   change no undeformed hull. [`HullBuilds`] counts real builds.
+//! - A [`Viewport`] is what a view asks for, apart from the scene: camera, size, method and
+//!   quality, so a viewport never clones and mutates the project to draw.
+//! - [`Tracer`] is the one interface over backends; [`CpuTracer`] is the CPU reference (the GPU
+//!   renderer in `sinew-gpu` implements it too). Every trace takes a [`RenderControl`] for
+//!   progress and cancellation.
+//!
+//! [`RenderControl`]: crate::trace::RenderControl
+
+mod compiled;
+mod hulls;
+mod tracer;
+mod viewport;
+
+#[cfg(test)]
+mod tests;
+
+pub use compiled::{CompiledScene, StageKeys};
+pub use hulls::{HullBuilds, HullStages};
+pub use tracer::{CpuTracer, TraceError, Tracer};
+pub use viewport::{Quality, Viewport};

@@ -1,0 +1,184 @@
+use super::*;
+use crate::deform::{Deformer, Twist};
+use crate::image::Render;
+use crate::scene::Scene;
+use crate::trace::method::{CurveOptions, Method, render_scene};
+use crate::trace::nlst::NlstSettings;
+use crate::trace::{CancelToken, RenderControl};
+use glam::Vec3;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// The default creature twisted about its long axis, at `size`².
+fn twisted_creature(size: u32) -> Scene {
+    let mut scene = Scene::default_scene();
+    scene.deformers = vec![Deformer::Twist(Twist {
+        origin: Vec3::new(0.0, 0.8, 0.0),
+        axis: Vec3::X,
+        rate: 0.35,
+    })];
+    scene.render.width = size;
+    scene.render.height = size;
+    scene
+}
+
+fn nlst() -> Method {
+    Method::Nlst(NlstSettings::default())
+}
+
+fn same_pixels(a: &Render, b: &Render) -> bool {
+    a.color == b.color
+        && a.depth
+            .iter()
+            .map(|d| d.to_bits())
+            .eq(b.depth.iter().map(|d| d.to_bits()))
+        && a.evals == b.evals
+        && a.termination == b.termination
+}
+
+/// A frame of the live path after `edit`, against a one-shot render of the edited scene: the
+/// cached stages must give the same pixels, bit for bit.
+fn frame_after(
+    scene: &Scene,
+    hulls: &mut HullStages,
+    view: &Viewport,
+) -> crate::trace::method::MethodRender {
+    let compiled = CompiledScene::new(scene, &[]).unwrap();
+    CpuTracer
+        .trace(&compiled, hulls, view, &RenderControl::silent())
+        .unwrap()
+}
+
+#[test]
+fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
+    let mut scene = twisted_creature(48);
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let mut view = Viewport::of_scene(&scene, nlst());
+    frame_after(&scene, &mut hulls, &view);
+    assert_eq!(
+        hulls.builds(),
+        HullBuilds {
+            undeformed: 1,
+            deformed: 1,
+            subdivided: 1
+        }
+    );
+    // Orbit: the eye turns 20° about the target.
+    let turn = glam::Quat::from_rotation_y(20f32.to_radians());
+    view.camera.eye = view.camera.target + turn * (view.camera.eye - view.camera.target);
+    let live = frame_after(&scene, &mut hulls, &view);
+    assert_eq!(
+        hulls.builds(),
+        HullBuilds {
+            undeformed: 1,
+            deformed: 1,
+            subdivided: 2
+        },
+        "an orbit rebuilds only the view's subdivision"
+    );
+    scene.camera = view.camera;
+    let fresh = render_scene(&scene, nlst(), &CurveOptions::default(), &[], &|_| {}).unwrap();
+    assert!(
+        same_pixels(&live.render, &fresh.render),
+        "cached stages changed the frame"
+    );
+}
+
+#[test]
+fn without_subdivision_an_orbit_builds_nothing() {
+    let scene = twisted_creature(32);
+    let curve = CurveOptions {
+        subdivision_px: 0.0,
+        ..CurveOptions::default()
+    };
+    let mut hulls = HullStages::new(curve);
+    let mut view = Viewport::of_scene(&scene, nlst());
+    frame_after(&scene, &mut hulls, &view);
+    view.camera.eye += Vec3::new(0.5, 0.2, 0.0);
+    frame_after(&scene, &mut hulls, &view);
+    assert_eq!(
+        hulls.builds(),
+        HullBuilds {
+            undeformed: 1,
+            deformed: 1,
+            subdivided: 0
+        }
+    );
+}
+
+#[test]
+fn a_deformer_edit_keeps_the_undeformed_hull_and_a_brush_edit_does_not() {
+    let mut scene = twisted_creature(40);
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let view = Viewport::of_scene(&scene, nlst());
+    frame_after(&scene, &mut hulls, &view);
+    let Deformer::Twist(twist) = &mut scene.deformers[0] else {
+        unreachable!()
+    };
+    twist.rate = 0.5;
+    let live = frame_after(&scene, &mut hulls, &view);
+    assert_eq!((hulls.builds().undeformed, hulls.builds().deformed), (1, 2));
+    let fresh = render_scene(&scene, nlst(), &CurveOptions::default(), &[], &|_| {}).unwrap();
+    assert!(same_pixels(&live.render, &fresh.render));
+    scene.brushes[0].transform.scale *= 1.1;
+    let live = frame_after(&scene, &mut hulls, &view);
+    assert_eq!((hulls.builds().undeformed, hulls.builds().deformed), (2, 3));
+    let fresh = render_scene(&scene, nlst(), &CurveOptions::default(), &[], &|_| {}).unwrap();
+    assert!(same_pixels(&live.render, &fresh.render));
+}
+
+#[test]
+fn a_preview_traces_fewer_pixels() {
+    let scene = twisted_creature(64);
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let mut view = Viewport::of_scene(&scene, Method::Undeformed);
+    view.quality = Quality::preview(4);
+    let frame = frame_after(&scene, &mut hulls, &view);
+    assert_eq!((frame.render.width, frame.render.height), (16, 16));
+}
+
+/// A 512² nlst render cancelled from another thread once its first rows are done returns
+/// `Cancelled` early: far fewer rows than the image has, and soon after the cancel.
+#[test]
+fn a_render_cancelled_from_another_thread_returns_early_without_an_image() {
+    let scene = twisted_creature(512);
+    let compiled = CompiledScene::new(&scene, &[]).unwrap();
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let view = Viewport::of_scene(&scene, nlst());
+    // Build the hull first, so the cancel lands in the trace.
+    hulls.curved(&compiled, &view).unwrap();
+    let token = CancelToken::new();
+    let (rows_tx, rows_rx) = mpsc::channel::<u32>();
+    let rows_tx = std::sync::Mutex::new(rows_tx);
+    let on_rows = move |done: u32| {
+        rows_tx.lock().unwrap().send(done).ok();
+    };
+    let canceller = {
+        let token = token.clone();
+        std::thread::spawn(move || {
+            // Cancel once a few rows are done.
+            while rows_rx
+                .recv_timeout(Duration::from_secs(60))
+                .is_ok_and(|d| d < 4)
+            {}
+            token.cancel();
+            Instant::now()
+        })
+    };
+    let control = RenderControl::new(&on_rows).cancelled_by(&token);
+    let result = CpuTracer.trace(&compiled, &mut hulls, &view, &control);
+    let returned = Instant::now();
+    let cancelled_at = canceller.join().unwrap();
+    assert!(
+        matches!(result, Err(TraceError::Cancelled)),
+        "a cancelled render returned {:?}",
+        result.map(|r| r.render.width)
+    );
+    let rows = control.rows_done();
+    let latency = returned.saturating_duration_since(cancelled_at);
+    println!("cancelled after {rows} of 512 rows; returned {latency:?} after the cancel");
+    assert!(
+        rows < 256,
+        "{rows} of 512 rows were traced after the cancel"
+    );
+}
