@@ -330,3 +330,58 @@ fn deformed_space_brushes_match_the_cpu() {
     let hits = |r: &sinew_core::image::Render| r.depth.iter().filter(|d| d.is_finite()).count();
     assert!(hits(&gpu.render) > hits(&plain.render));
 }
+
+/// The CPU and GPU tracers behind the one `Tracer` trait draw the same view from the same compiled
+/// scene and hull stages: a camera orbit between frames rebuilds no undeformed or deformed hull
+/// for either, and both frames agree to the parity bars.
+#[test]
+fn both_tracers_draw_a_live_view_from_the_same_stages() {
+    use sinew_core::live::{CompiledScene, CpuTracer, HullStages, Tracer, Viewport};
+    use sinew_core::trace::RenderControl;
+    let (_gpu, renderer) = shared_renderer();
+    let scene = load("twisted-bar");
+    let compiled = CompiledScene::new(&scene, &[]).unwrap();
+    let mut hulls = HullStages::new(CurveOptions::for_scene(&scene));
+    let mut view = sinew_core::live::Viewport::of_scene(&scene, nlst());
+    let mut gpu_tracer = renderer;
+    let mut tracers: [&mut dyn Tracer; 2] = [&mut CpuTracer, &mut gpu_tracer];
+    let diagonal = compiled.program.bounds.size().length() as f64;
+    for orbit in [0.0f32, 15.0] {
+        let turn = glam::Quat::from_rotation_y(orbit.to_radians());
+        let eye = scene.camera.target + turn * (scene.camera.eye - scene.camera.target);
+        view = Viewport {
+            camera: sinew_core::camera::Camera { eye, ..view.camera },
+            ..view
+        };
+        let [cpu, gpu] = tracers.each_mut().map(|tracer| {
+            let rows = std::sync::atomic::AtomicU32::new(0);
+            let on_rows = |done: u32| rows.store(done, std::sync::atomic::Ordering::Relaxed);
+            let frame = tracer
+                .trace(&compiled, &mut hulls, &view, &RenderControl::new(&on_rows))
+                .unwrap_or_else(|e| panic!("{}: {e}", tracer.backend()));
+            assert_eq!(
+                rows.into_inner(),
+                SIZE,
+                "{} reported its rows",
+                tracer.backend()
+            );
+            frame
+        });
+        let score = sinew_editor::accuracy_against(diagonal, &gpu, &cpu);
+        println!(
+            "orbit {orbit}°: mismatch {:.4} %, depth p99 {:.5} % of the diagonal, PSNR {:.1} dB",
+            score.mismatch_pct,
+            100.0 * score.depth_p99_rel,
+            score.psnr_db
+        );
+        assert!(score.mismatch_pct <= 0.2, "{}", score.mismatch_pct);
+        assert!(score.depth_p99_rel <= 0.0005, "{}", score.depth_p99_rel);
+        assert!(score.psnr_db >= PSNR_DB, "{}", score.psnr_db);
+    }
+    let builds = hulls.builds();
+    assert_eq!(
+        (builds.undeformed, builds.deformed),
+        (1, 1),
+        "four frames from one stage set: {builds:?}"
+    );
+}

@@ -24,7 +24,8 @@ use std::time::{Duration, Instant};
 const SIZE: u32 = 256;
 
 fn creature() -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/deformed/creature-grab.ron");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/deformed/creature-grab.ron");
     let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
     scene.render.width = SIZE;
     scene.render.height = SIZE;

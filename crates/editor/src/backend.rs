@@ -79,20 +79,5 @@ pub fn render(
         .render(scene, method, curve, weights)
         .with_context(|| format!("on the GPU ({})", renderer.adapter_name()))?;
     progress(scene.render.height);
-    let fold_over_pixels = frame
-        .render
-        .termination
-        .iter()
-        .filter(|&&t| t == sinew_core::image::Termination::FoldOver)
-        .count() as u64;
-    Ok(MethodRender {
-        render: frame.render,
-        method,
-        deformer_evals_total: frame.deformer_evals_total,
-        triangles_before_subdivision: frame.triangles_before_subdivision,
-        triangles: frame.triangles,
-        fold_over_pixels,
-        inverse_failures: 0,
-        start_error: None,
-    })
+    Ok(frame.into_method_render(method))
 }

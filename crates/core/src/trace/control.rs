@@ -77,7 +77,13 @@ impl<'a> RenderControl<'a> {
 
     /// Records one finished row and reports the count.
     pub(crate) fn row_done(&self) {
-        let done = self.rows.fetch_add(1, Ordering::Relaxed) + 1;
+        self.rows_finished(1);
+    }
+
+    /// Records `rows` rows finished at once (a backend that finishes a frame in one piece, such
+    /// as the GPU) and reports the count.
+    pub fn rows_finished(&self, rows: u32) {
+        let done = self.rows.fetch_add(rows, Ordering::Relaxed) + rows;
         (self.on_rows)(done);
     }
 }

@@ -9,7 +9,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use sinew_core::image::Termination;
 use sinew_core::ir::Program;
-use sinew_core::scene::Scene;
+use sinew_core::live::Viewport;
+use sinew_core::scene::{Light, RenderSettings};
 use sinew_core::trace::method::Method;
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_core::trace::volume::VolumeSettings;
@@ -157,19 +158,21 @@ pub(crate) fn scene_size(program: &Program) -> f32 {
 }
 
 impl Frame {
-    /// The uniform for rendering `scene` (compiled into `programs`) with `method`, `deformers`
+    /// The uniform for rendering `view` of a scene (compiled into `programs`, lit by `light`,
+    /// traced within `settings`' limits at the view's traced size) with `method`, `deformers`
     /// layers and `hull_layers` hull layers per kind.
     pub(crate) fn new(
-        scene: &Scene,
+        view: &Viewport,
+        settings: &RenderSettings,
+        light: &Light,
         programs: &PackedPrograms,
         method: KernelMethod,
         deformers: u32,
         hull_layers: u32,
     ) -> Self {
-        let settings = &scene.render;
-        let (w, h) = (settings.width, settings.height);
-        let rays = scene.camera.rays(w, h);
-        let camera = &scene.camera;
+        let (w, h) = view.traced_size();
+        let camera = &view.camera;
+        let rays = camera.rays(w, h);
         let forward = (camera.target - camera.eye).normalize();
         let right = forward.cross(camera.up).normalize();
         let up = right.cross(forward);
@@ -196,7 +199,6 @@ impl Frame {
             Some(p) => (p.bounds.min, p.bounds.max),
             None => (Vec3::ONE, Vec3::ZERO),
         };
-        let light = &scene.light;
         Self {
             eye: v4(camera.eye, 0.0),
             forward: v4(forward, tan_half),

@@ -37,10 +37,12 @@ pub use programs::PackedPrograms;
 use crate::compute::{buffer_with, compute_pipelines, storage_entry, uniform_entry};
 use crate::context::{GpuContext, GpuError};
 use crate::kernels::deform::{DeformEncoding, GpuLayer};
-use sinew_core::deform::{DeformerStack, SharedWeights};
+use sinew_core::deform::SharedWeights;
 use sinew_core::image::{Render, Termination};
+use sinew_core::live::{CompiledScene, HullStages, TraceError, Tracer, Viewport};
 use sinew_core::scene::Scene;
-use sinew_core::trace::method::{CurveOptions, Method, curved_hull, volume_hull};
+use sinew_core::trace::RenderControl;
+use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
 use std::time::{Duration, Instant};
 
 /// The NLST kernel's entry point and bindings.
@@ -88,6 +90,61 @@ pub struct GpuRender {
     pub hull_time: Duration,
     /// Time from submitting the frame to having its pixels back.
     pub gpu_time: Duration,
+}
+
+impl GpuRender {
+    /// The frame as the CPU tracers report theirs, for `method`.
+    pub fn into_method_render(self, method: Method) -> MethodRender {
+        let fold_over_pixels = self
+            .render
+            .termination
+            .iter()
+            .filter(|&&t| t == Termination::FoldOver)
+            .count() as u64;
+        MethodRender {
+            render: self.render,
+            method,
+            deformer_evals_total: self.deformer_evals_total,
+            triangles_before_subdivision: self.triangles_before_subdivision,
+            triangles: self.triangles,
+            fold_over_pixels,
+            inverse_failures: 0,
+            start_error: None,
+        }
+    }
+}
+
+/// The GPU side of the one tracer interface. A frame runs as one submission, so cancellation is
+/// honoured before it is recorded and after it is read back (the stale frame is dropped), not in
+/// the middle; rows are reported all at once. Implemented on a shared reference: the renderer
+/// needs no exclusive access to draw, so many views can trace through one.
+impl Tracer for &GpuRenderer<'_> {
+    fn backend(&self) -> String {
+        format!("gpu ({})", self.adapter_name())
+    }
+
+    fn trace(
+        &mut self,
+        scene: &CompiledScene,
+        hulls: &mut HullStages,
+        view: &Viewport,
+        control: &RenderControl<'_>,
+    ) -> Result<MethodRender, TraceError> {
+        if control.cancelled() {
+            return Err(TraceError::Cancelled);
+        }
+        let frame = self
+            .render_view(scene, hulls, view)
+            .map_err(|e| TraceError::Backend {
+                backend: self.backend(),
+                message: e.to_string(),
+            })?;
+        if control.cancelled() {
+            return Err(TraceError::Cancelled);
+        }
+        control.rows_finished(frame.render.height);
+        Ok(frame.into_method_render(view.method))
+    }
 }
 
 /// The pipelines of the GPU renderer, built once on a context.
@@ -158,8 +215,9 @@ impl<'a> GpuRenderer<'a> {
         self.context.adapter_name()
     }
 
-    /// Renders `scene` with `method`: the hull of the curved methods is built on the CPU with
-    /// `curve` (as [`curved_hull`] builds it for the CPU), the rest runs on the GPU. `weights`
+    /// Renders `scene` with `method`: the one-shot form of [`GpuRenderer::render_view`], which
+    /// compiles the scene and builds its hull stages with `curve` first (as
+    /// [`curved_hull`](sinew_core::trace::method::curved_hull) builds them for the CPU). `weights`
     /// holds one weight field per skin deformer; they must be grids (see
     /// [`DeformEncoding::with_weights`]).
     pub fn render(
@@ -169,47 +227,63 @@ impl<'a> GpuRenderer<'a> {
         curve: &CurveOptions,
         weights: &[SharedWeights],
     ) -> Result<GpuRender, GpuError> {
-        let method = KernelMethod::new(method)?;
+        KernelMethod::new(method)?;
+        let compiled =
+            CompiledScene::new(scene, weights).map_err(|e| GpuError::Invalid(e.to_string()))?;
+        let mut hulls = HullStages::new(curve.clone());
+        self.render_view(&compiled, &mut hulls, &Viewport::of_scene(scene, method))
+    }
+
+    /// Draws `view` of `scene` on the GPU, taking the hull from `hulls` (built or deformed on the
+    /// CPU only when its stage key changed) and reading the pixels back.
+    pub fn render_view(
+        &self,
+        scene: &CompiledScene,
+        hulls: &mut HullStages,
+        view: &Viewport,
+    ) -> Result<GpuRender, GpuError> {
+        let method = KernelMethod::new(view.method)?;
         let invalid = |e: &dyn std::fmt::Display| GpuError::Invalid(e.to_string());
-        let base = scene.compile().map_err(|e| invalid(&e))?;
-        let edits = scene.compile_edits().map_err(|e| invalid(&e))?;
         let (deformers, weights, edits) = if method.uses_hull() {
-            (scene.deformers.as_slice(), weights, edits)
+            (
+                scene.scene.deformers.as_slice(),
+                scene.weights.as_slice(),
+                scene.edits.clone(),
+            )
         } else {
             (&[][..], &[][..], None)
         };
         let started = Instant::now();
-        let programs = PackedPrograms::new(base, edits)?;
+        let programs = PackedPrograms::new(scene.program.clone(), edits)?;
         let encoding = DeformEncoding::with_weights(deformers, weights)?;
-        let (hull, triangles_before) = if method.uses_hull() {
-            let stack = DeformerStack::new(deformers, weights).map_err(|e| invalid(&e))?;
-            let (hull, before) = match method {
-                KernelMethod::Volume(settings) => {
-                    let hull = volume_hull(&programs.base, &stack, curve, &settings)
-                        .map_err(|e| invalid(&e))?;
-                    let count = hull.triangle_count() as u64;
-                    (hull, count)
-                }
-                _ => curved_hull(scene, &programs.base, &stack, curve).map_err(|e| invalid(&e))?,
-            };
-            (Some(hull), before)
-        } else {
-            (None, 0)
+        let (hull, triangles_before) = match method {
+            KernelMethod::Undeformed => (None, 0),
+            KernelMethod::Volume(settings) => {
+                let hull = hulls.volume(scene, &settings).map_err(|e| invalid(&e))?;
+                let count = hull.triangle_count() as u64;
+                (Some(hull), count)
+            }
+            _ => {
+                let (hull, before) = hulls.curved(scene, view).map_err(|e| invalid(&e))?;
+                (Some(hull), before)
+            }
         };
         let mut volume_data = match method {
             KernelMethod::Volume(settings) => {
-                volume::encode_volume(&settings, &programs.base, &scene.light)
+                volume::encode_volume(&settings, &programs.base, &scene.scene.light)
             }
             _ => Vec::new(),
         };
         if volume_data.is_empty() {
             volume_data.push(0.0);
         }
-        let (w, h) = (scene.render.width, scene.render.height);
+        let (w, h) = view.traced_size();
         let context = self.context;
         let device = &context.device;
         let frame = Frame::new(
-            scene,
+            view,
+            &scene.scene.render,
+            &scene.scene.light,
             &programs,
             method,
             encoding.layers.len() as u32,
@@ -221,7 +295,7 @@ impl<'a> GpuRenderer<'a> {
                 "a {w}×{h} frame does not fit one storage buffer on this device"
             )));
         }
-        let hull_buffers = hull.as_ref().map(|hull| HullBuffers::new(context, hull));
+        let hull_buffers = hull.as_deref().map(|hull| HullBuffers::new(context, hull));
         let hull_time = started.elapsed();
 
         let started = Instant::now();
@@ -249,9 +323,9 @@ impl<'a> GpuRenderer<'a> {
                 &mut encoder,
                 hull_buffers.as_ref(),
                 &layers,
-                &scene.camera,
+                &view.camera,
                 (w, h),
-                (1e-4 * size, 2.0 * scene.render.max_distance + size),
+                (1e-4 * size, 2.0 * scene.scene.render.max_distance + size),
             );
             let mut deform_layers = encoding.layers.clone();
             if deform_layers.is_empty() {
