@@ -183,10 +183,10 @@ fn a_moved_brush_rebuilds_no_pipeline() {
         "a fresh context has built nothing"
     );
     let renderer = GpuRenderer::new(&context).unwrap_or_else(|e| panic!("{e}"));
-    let built = renderer.pipelines_built();
     assert_eq!(
-        built, 6,
-        "a renderer builds its six pipelines, counted where they are made"
+        renderer.pipelines_built(),
+        2,
+        "a renderer builds its two hull raster pipelines, counted where they are made"
     );
     let mut scene = load("bent-bar");
     scene.render.width = 32;
@@ -194,6 +194,11 @@ fn a_moved_brush_rebuilds_no_pipeline() {
     let curve = CurveOptions::default();
     let gpu = nlst();
     let before = renderer.render(&scene, gpu, &curve, &[]).unwrap();
+    let built = renderer.pipelines_built();
+    assert_eq!(
+        built, 4,
+        "the first nlst frame builds the curved trace and shading passes"
+    );
     // A numbers-only change: the first brush grows.
     let brush = &mut scene.brushes[0];
     brush.transform.scale *= 1.2;
@@ -384,4 +389,49 @@ fn both_tracers_draw_a_live_view_from_the_same_stages() {
         (1, 1),
         "four frames from one stage set: {builds:?}"
     );
+}
+
+/// The renderer runs on wgpu's GL backend too (llvmpipe through EGL here), which cannot render
+/// to float formats: the hull layers rasterized there (integer targets holding f32 bits) give the
+/// frame Vulkan gives, to the parity bars. Volume mode is drawn because it reads the layers in its one compute
+/// pass, which compiles in ~10 s on llvmpipe where the curved trace and shading passes take
+/// ~85 s cold; the curved passes share the layers and the rest of their inputs.
+#[test]
+fn the_gl_backend_draws_what_vulkan_draws() {
+    let _gpu = gpu_lock();
+    let gl = GpuContext::with_backends(sinew_gpu::wgpu::Backends::GL)
+        .unwrap_or_else(|e| panic!("no GL adapter: {e}"));
+    assert_eq!(gl.backend(), sinew_gpu::wgpu::Backend::Gl);
+    let mut scene = load("creature-grab");
+    scene.render.width = 48;
+    scene.render.height = 32;
+    let curve = CurveOptions::default();
+    let volume = Method::Volume(sinew_core::trace::volume::VolumeSettings::default());
+    let gl_frame = GpuRenderer::new(&gl)
+        .and_then(|r| r.render(&scene, volume, &curve, &[]))
+        .unwrap_or_else(|e| panic!("on GL ({}): {e}", gl.adapter_name()));
+    drop(_gpu);
+    let (_gpu, vulkan) = shared_renderer();
+    let vk_frame = vulkan.render(&scene, volume, &curve, &[]).unwrap();
+    // The two rasterizers may cover a silhouette pixel differently (measured: 2 of 1536).
+    let differing = (gl_frame.render.evals.iter())
+        .zip(&vk_frame.render.evals)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        differing * 500 <= gl_frame.render.evals.len(),
+        "{differing} pixels march differently"
+    );
+    assert!(
+        gl_frame.render.evals.iter().any(|&e| e > 0),
+        "the volume was marched"
+    );
+    let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
+    let cpu_like = |frame: sinew_gpu::GpuRender| frame.into_method_render(volume);
+    let score = sinew_editor::accuracy_against(diagonal, &cpu_like(gl_frame), &cpu_like(vk_frame));
+    assert!(
+        score.mismatch_pct <= 0.2 && score.depth_p99_rel <= 0.0005,
+        "{score:?}"
+    );
+    assert!(score.psnr_db >= PSNR_DB, "{}", score.psnr_db);
 }

@@ -130,8 +130,94 @@ pub(crate) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLay
     buffer_entry(binding, wgpu::BufferBindingType::Storage { read_only })
 }
 
+/// A WGSL module with one bind group layout, whose compute pipelines are built per entry point
+/// when first asked for: on a software adapter each pipeline compiles for many seconds, so a
+/// renderer pays only for the passes its frames use.
+#[derive(Debug)]
+pub(crate) struct ComputeModule {
+    what: &'static str,
+    module: wgpu::ShaderModule,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+}
+
+impl ComputeModule {
+    /// Parses and validates `source` and builds the layout of `entries`, inside an error scope
+    /// (`what` names the step in errors).
+    pub(crate) fn new(
+        context: &GpuContext,
+        what: &'static str,
+        label: &str,
+        source: &str,
+        entries: &[wgpu::BindGroupLayoutEntry],
+    ) -> Result<Self, GpuError> {
+        let device = &context.device;
+        context.checked(what, || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            Self {
+                what,
+                module,
+                layout,
+                pipeline_layout,
+            }
+        })
+    }
+
+    /// The bind group layout every pipeline of the module uses.
+    pub(crate) fn layout(&self) -> &wgpu::BindGroupLayout {
+        &self.layout
+    }
+
+    /// Builds the compute pipeline of `entry_point` (counted on the context).
+    pub(crate) fn pipeline(
+        &self,
+        context: &GpuContext,
+        entry_point: &str,
+    ) -> Result<wgpu::ComputePipeline, GpuError> {
+        context.checked(self.what, || {
+            context.pipeline_created(context.device.create_compute_pipeline(
+                &wgpu::ComputePipelineDescriptor {
+                    label: Some(entry_point),
+                    layout: Some(&self.pipeline_layout),
+                    module: &self.module,
+                    entry_point: Some(entry_point),
+                    compilation_options: Default::default(),
+                    cache: None,
+                },
+            ))
+        })
+    }
+
+    /// The pipeline in `slot`, built from `entry_point` on first use.
+    pub(crate) fn pipeline_in<'s>(
+        &self,
+        context: &GpuContext,
+        slot: &'s std::sync::OnceLock<wgpu::ComputePipeline>,
+        entry_point: &str,
+    ) -> Result<&'s wgpu::ComputePipeline, GpuError> {
+        if let Some(pipeline) = slot.get() {
+            return Ok(pipeline);
+        }
+        let pipeline = self.pipeline(context, entry_point)?;
+        // Two threads may race to build it; the loser's copy is dropped (and was counted).
+        Ok(slot.get_or_init(|| pipeline))
+    }
+}
+
 /// Builds the WGSL module `source`, one bind group layout of `entries` and a compute pipeline per
-/// entry point of `entry_points`, inside an error scope (`what` names the step in errors).
+/// entry point of `entry_points` at once, inside an error scope (`what` names the step in errors).
 pub(crate) fn compute_pipelines<const N: usize>(
     context: &GpuContext,
     what: &'static str,
@@ -140,33 +226,13 @@ pub(crate) fn compute_pipelines<const N: usize>(
     entries: &[wgpu::BindGroupLayoutEntry],
     entry_points: [&str; N],
 ) -> Result<(wgpu::BindGroupLayout, [wgpu::ComputePipeline; N]), GpuError> {
-    let device = &context.device;
-    context.checked(what, || {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(label),
-            entries,
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(label),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipelines = entry_points.map(|entry_point| {
-            context.pipeline_created(device.create_compute_pipeline(
-                &wgpu::ComputePipelineDescriptor {
-                    label: Some(entry_point),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(entry_point),
-                    compilation_options: Default::default(),
-                    cache: None,
-                },
-            ))
-        });
-        (layout, pipelines)
-    })
+    let module = ComputeModule::new(context, what, label, source, entries)?;
+    let mut pipelines = Vec::with_capacity(N);
+    for entry_point in entry_points {
+        pipelines.push(module.pipeline(context, entry_point)?);
+    }
+    let pipelines: [wgpu::ComputePipeline; N] = pipelines
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("one pipeline per entry point"));
+    Ok((module.layout, pipelines))
 }

@@ -71,8 +71,35 @@ impl GpuContext {
 
     /// [`GpuContext::new`] as a future.
     pub async fn new_async() -> Result<Self, GpuError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        Self::open(wgpu::InstanceDescriptor::new_without_display_handle_from_env()).await
+    }
+
+    /// Opens an adapter of `backends` only (e.g. `wgpu::Backends::GL`), whatever `WGPU_BACKEND`
+    /// says (blocking).
+    pub fn with_backends(backends: wgpu::Backends) -> Result<Self, GpuError> {
+        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        descriptor.backends = backends;
+        pollster::block_on(Self::open(descriptor))
+    }
+
+    /// A context on a device an application already holds (an eframe window's, from
+    /// `egui_wgpu::RenderState`): the renderer then draws on the window's own device and queue.
+    pub fn from_parts(adapter: wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
+        Self {
+            adapter,
+            device,
+            queue,
+            pipelines_built: AtomicU32::new(0),
+        }
+    }
+
+    /// The backend the adapter runs on (Vulkan, Metal, DX12 or GL).
+    pub fn backend(&self) -> wgpu::Backend {
+        self.adapter.get_info().backend
+    }
+
+    async fn open(descriptor: wgpu::InstanceDescriptor) -> Result<Self, GpuError> {
+        let instance = wgpu::Instance::new(descriptor);
         let adapter = wgpu::util::initialize_adapter_from_env_or_default(&instance, None)
             .await
             .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
@@ -84,12 +111,7 @@ impl GpuContext {
                 ..Default::default()
             })
             .await?;
-        Ok(Self {
-            adapter,
-            device,
-            queue,
-            pipelines_built: AtomicU32::new(0),
-        })
+        Ok(Self::from_parts(adapter, device, queue))
     }
 
     /// The adapter's name, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".

@@ -30,3 +30,5 @@ pub use kernels::deform::{DeformKind, GpuDeformStack, GpuDeformer};
 pub use kernels::eval::GpuEvaluator;
 pub use program::{GpuInstr, GpuProgram, ProgramHeader};
 pub use render::{GpuRender, GpuRenderer, runs_on_gpu};
+/// The wgpu this crate is built on, for callers that name its types (backends, formats).
+pub use wgpu;

@@ -12,8 +12,14 @@ use sinew_core::hull::HullMesh;
 /// `HULL_LAYERS` intervals of every ray are traced (the CPU traces all of them).
 pub const HULL_LAYERS: u32 = 3;
 
-/// The format of the layer texture: t and the undeformed point per crossing.
-pub const LAYER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+/// The format of the layer texture: t and the undeformed point per crossing, as the bits of four
+/// f32 (`bitcast` on both sides). An integer format because every backend can render to it:
+/// GL (and so wgpu's fallback where there is no Vulkan, Metal or DX12) cannot render to float
+/// formats, and the bits keep full f32 precision where a 16-bit float would not.
+pub const LAYER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+
+/// The bits a layer is cleared to: t = −1, "no crossing".
+const NO_CROSSING: f64 = (-1.0f32).to_bits() as f64;
 
 /// The raster pass's uniform. Keep in sync with `struct RasterParams` in `raster.wgsl`.
 #[repr(C)]
@@ -127,7 +133,7 @@ fn texture_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGrou
         binding,
         visibility,
         ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            sample_type: wgpu::TextureSampleType::Uint,
             view_dimension: wgpu::TextureViewDimension::D2,
             multisampled: false,
         },
@@ -313,7 +319,7 @@ impl HullPass {
                     resolve_target: None,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: -1.0,
+                            r: NO_CROSSING,
                             g: 0.0,
                             b: 0.0,
                             a: 0.0,

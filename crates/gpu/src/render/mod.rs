@@ -34,7 +34,7 @@ pub use frame::{Frame, Hit, Pixel, method_prelude, termination_name, termination
 pub use hull_pass::{HULL_LAYERS, HullBuffers, HullPass, RasterParams};
 pub use programs::PackedPrograms;
 
-use crate::compute::{buffer_with, compute_pipelines, storage_entry, uniform_entry};
+use crate::compute::{ComputeModule, buffer_with, storage_entry};
 use crate::context::{GpuContext, GpuError};
 use crate::kernels::deform::{DeformEncoding, GpuLayer};
 use sinew_core::deform::SharedWeights;
@@ -43,6 +43,7 @@ use sinew_core::live::{CompiledScene, HullStages, TraceError, Tracer, Viewport};
 use sinew_core::scene::Scene;
 use sinew_core::trace::RenderControl;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// The NLST kernel's entry point and bindings.
@@ -147,39 +148,42 @@ impl Tracer for &GpuRenderer<'_> {
     }
 }
 
-/// The pipelines of the GPU renderer, built once on a context.
+/// The GPU renderer: the hull raster pipelines, built at creation, and the trace and shading
+/// passes of one NLST module, each built the first time a frame needs it and kept.
 #[derive(Debug)]
 pub struct GpuRenderer<'a> {
     context: &'a GpuContext,
     hull_pass: HullPass,
-    layout: wgpu::BindGroupLayout,
-    trace_curved: wgpu::ComputePipeline,
-    trace_undeformed: wgpu::ComputePipeline,
-    trace_volume: wgpu::ComputePipeline,
-    shade: wgpu::ComputePipeline,
+    nlst: ComputeModule,
+    trace_curved: OnceLock<wgpu::ComputePipeline>,
+    trace_undeformed: OnceLock<wgpu::ComputePipeline>,
+    trace_volume: OnceLock<wgpu::ComputePipeline>,
+    shade: OnceLock<wgpu::ComputePipeline>,
 }
 
 impl<'a> GpuRenderer<'a> {
-    /// Builds the hull pass and the NLST pipeline on `context`.
+    /// Builds the hull pass and validates the NLST module on `context`; the compute pipelines
+    /// follow on first use.
     pub fn new(context: &'a GpuContext) -> Result<Self, GpuError> {
         let hull_pass = HullPass::new(context)?;
         let layers = wgpu::BindGroupLayoutEntry {
             binding: 5,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                sample_type: wgpu::TextureSampleType::Uint,
                 view_dimension: wgpu::TextureViewDimension::D2Array,
                 multisampled: false,
             },
             count: None,
         };
-        let (layout, pipelines) = compute_pipelines(
+        let nlst = ComputeModule::new(
             context,
             "building the NLST passes",
             "sinew nlst",
             &nlst_source(),
             &[
-                uniform_entry(0),
+                // The frame: storage, not uniform (see `frame` in nlst.wgsl).
+                storage_entry(0, true),
                 storage_entry(1, true),
                 storage_entry(2, true),
                 storage_entry(3, true),
@@ -189,25 +193,41 @@ impl<'a> GpuRenderer<'a> {
                 storage_entry(7, false),
                 storage_entry(8, true),
             ],
-            ["trace_curved", "trace_undeformed", "trace_volume", "shade"],
         )?;
-        let [trace_curved, trace_undeformed, trace_volume, shade] = pipelines;
         Ok(Self {
             context,
             hull_pass,
-            layout,
-            trace_curved,
-            trace_undeformed,
-            trace_volume,
-            shade,
+            nlst,
+            trace_curved: OnceLock::new(),
+            trace_undeformed: OnceLock::new(),
+            trace_volume: OnceLock::new(),
+            shade: OnceLock::new(),
         })
     }
 
-    /// Pipelines built so far on this renderer's context ([`GpuContext::pipelines_built`]): six
-    /// for a renderer alone (hull entries and exits, the three trace passes and the shading
-    /// pass). Rendering builds none, whatever the scene.
+    /// Pipelines built so far on this renderer's context ([`GpuContext::pipelines_built`]): the
+    /// two hull raster pipelines at creation, then each trace pass and the shading pass once, the
+    /// first time a frame uses it. A new scene, camera or parameter builds none.
     pub fn pipelines_built(&self) -> u32 {
         self.context.pipelines_built()
+    }
+
+    /// The compute passes `method` runs, in order, built now where not built yet.
+    fn passes(&self, method: KernelMethod) -> Result<Vec<&wgpu::ComputePipeline>, GpuError> {
+        let context = self.context;
+        let get = |slot, entry| self.nlst.pipeline_in(context, slot, entry);
+        Ok(match method {
+            // Volume mode writes its pixels itself; the others trace, then shade.
+            KernelMethod::Volume(_) => vec![get(&self.trace_volume, "trace_volume")?],
+            KernelMethod::Undeformed => vec![
+                get(&self.trace_undeformed, "trace_undeformed")?,
+                get(&self.shade, "shade")?,
+            ],
+            _ => vec![
+                get(&self.trace_curved, "trace_curved")?,
+                get(&self.shade, "shade")?,
+            ],
+        })
     }
 
     /// The adapter's name.
@@ -298,6 +318,7 @@ impl<'a> GpuRenderer<'a> {
         let hull_buffers = hull.as_deref().map(|hull| HullBuffers::new(context, hull));
         let hull_time = started.elapsed();
 
+        let passes = self.passes(method)?;
         let started = Instant::now();
         let bytes = context.checked("rendering a frame", || {
             let layers = device.create_texture(&wgpu::TextureDescriptor {
@@ -340,7 +361,7 @@ impl<'a> GpuRenderer<'a> {
                 context,
                 "sinew frame",
                 bytemuck::bytes_of(&frame),
-                wgpu::BufferUsages::UNIFORM,
+                wgpu::BufferUsages::STORAGE,
             );
             let instr_buffer = buffer_with(
                 context,
@@ -427,7 +448,7 @@ impl<'a> GpuRenderer<'a> {
             });
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sinew nlst"),
-                layout: &self.layout,
+                layout: self.nlst.layout(),
                 entries: &entries,
             });
             {
@@ -436,13 +457,7 @@ impl<'a> GpuRenderer<'a> {
                     timestamp_writes: None,
                 });
                 pass.set_bind_group(0, &bind_group, &[]);
-                // Volume mode writes its pixels itself; the others trace, then shade.
-                let passes: &[&wgpu::ComputePipeline] = match method {
-                    KernelMethod::Volume(_) => &[&self.trace_volume],
-                    KernelMethod::Undeformed => &[&self.trace_undeformed, &self.shade],
-                    _ => &[&self.trace_curved, &self.shade],
-                };
-                for pipeline in passes {
+                for pipeline in &passes {
                     pass.set_pipeline(pipeline);
                     pass.dispatch_workgroups(w.div_ceil(TILE), h.div_ceil(TILE), 1);
                 }

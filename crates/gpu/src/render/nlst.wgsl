@@ -64,14 +64,17 @@ struct Pixel {
 // The value standing for "no deformed shape here" in the edits' input (as the CPU's ABSENT).
 const ABSENT: f32 = 1e30;
 
-@group(0) @binding(0) var<uniform> frame: Frame;
+// A read-only storage buffer, not a uniform: lavapipe inlines uniform values into the shader and
+// recompiles it (~30 s) whenever one that bounds a loop changes, e.g. the deformer count.
+@group(0) @binding(0) var<storage, read> frame: Frame;
 @group(0) @binding(1) var<storage, read> instrs: array<Instr>;
 @group(0) @binding(2) var<storage, read> consts: array<f32>;
 @group(0) @binding(3) var<storage, read> layers: array<Layer>;
 @group(0) @binding(4) var<storage, read> data: array<f32>;
 // Layer 2k: the k-th nearest front-facing hull crossing, layer 2k + 1: the k-th nearest
 // back-facing one; x: t (negative where there is none), yzw: the interpolated undeformed point.
-@group(0) @binding(5) var hull_layers: texture_2d_array<f32>;
+// Entry and exit crossings as f32 bits (an integer format renders on every backend).
+@group(0) @binding(5) var hull_layers: texture_2d_array<u32>;
 @group(0) @binding(6) var<storage, read_write> pixels: array<Pixel>;
 // What the trace pass hands the shading pass, per pixel.
 @group(0) @binding(7) var<storage, read_write> hits: array<Hit>;
@@ -464,7 +467,7 @@ struct Crossing {
 }
 
 fn crossing(i: u32, j: u32, layer: u32) -> Crossing {
-    let v = textureLoad(hull_layers, vec2<u32>(i, j), layer, 0);
+    let v = bitcast<vec4<f32>>(textureLoad(hull_layers, vec2<u32>(i, j), layer, 0));
     return Crossing(v.x >= 0.0, v.x, v.yzw);
 }
 

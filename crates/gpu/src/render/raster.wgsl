@@ -23,7 +23,8 @@ struct RasterParams {
 }
 
 @group(0) @binding(0) var<uniform> params: RasterParams;
-@group(0) @binding(1) var previous: texture_2d<f32>;
+// The layer peeled before this one, as f32 bits (the layer format is integer, see LAYER_FORMAT).
+@group(0) @binding(1) var previous: texture_2d<u32>;
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
@@ -42,7 +43,7 @@ fn vs_main(@location(0) deformed: vec3<f32>, @location(1) undeformed: vec3<f32>)
 }
 
 struct FragmentOut {
-    @location(0) crossing: vec4<f32>,
+    @location(0) crossing: vec4<u32>,
     @builtin(frag_depth) depth: f32,
 }
 
@@ -51,13 +52,13 @@ fn fs_main(in: VertexOut) -> FragmentOut {
     let d = in.deformed - params.eye.xyz;
     let t = sqrt(dot(d, d));
     if params.peel.x != 0u {
-        let before = textureLoad(previous, vec2<u32>(in.clip.xy), 0).x;
+        let before = bitcast<f32>(textureLoad(previous, vec2<u32>(in.clip.xy), 0).x);
         if before >= 0.0 && t <= before {
             discard;
         }
     }
     var out: FragmentOut;
-    out.crossing = vec4<f32>(t, in.undeformed);
+    out.crossing = bitcast<vec4<u32>>(vec4<f32>(t, in.undeformed));
     out.depth = clamp(t * params.eye.w, 0.0, 1.0);
     return out;
 }
