@@ -79,7 +79,8 @@ impl KernelMethod {
     }
 }
 
-/// The WGSL constants `METHOD_*`, generated from [`KernelMethod::NAMES`].
+/// The WGSL constants `METHOD_*`, generated from the kernel method table (one constant per GPU
+/// method, numbered in table order).
 pub fn method_prelude() -> String {
     let mut out = String::from("// Generated from KernelMethod::NAMES; do not edit.\n");
     for (index, name) in KernelMethod::NAMES.iter().enumerate() {

@@ -3,7 +3,7 @@
 //!
 //! A frame runs in one command buffer:
 //! 1. **Hull pass** ([`hull_pass`]): the hull the CPU builds for the curved-ray methods
-//!    ([`curved_hull`]: offset surface, deformed, subdivided) is drawn [`HULL_LAYERS`] times for
+//!    ([`curved_hull`](sinew_core::trace::method::curved_hull): offset surface, deformed, subdivided) is drawn [`HULL_LAYERS`] times for
 //!    entries and as many for exits, depth-peeled, into an array texture holding per pixel the
 //!    ray distance t of each crossing and the interpolated undeformed point.
 //! 2. **Trace pass** (`nlst.wgsl`, `trace_curved`; `trace_undeformed` for plain sphere tracing):
