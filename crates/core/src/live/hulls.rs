@@ -92,13 +92,8 @@ impl HullStages {
             self.builds.undeformed += 1;
             undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull)
         })?;
-        let deformed_key = key_of(|h| (undeformed_key, scene.keys.deformers).hash(h));
-        let deformed = cached(&mut self.deformed, deformed_key, || {
-            self.builds.deformed += 1;
-            let mut hull = (*undeformed.hull).clone();
-            hull.deform(&scene.stack);
-            Ok(hull)
-        })?;
+        let (deformed_key, deformed) =
+            deformed_stage(&mut self.deformed, &mut self.builds, scene, &undeformed);
         let before = deformed.hull.triangle_count() as u64;
         if curve.subdivision_px <= 0.0 || curve.subdivision_levels == 0 {
             return Ok((deformed.hull, before));
@@ -145,13 +140,12 @@ impl HullStages {
             self.builds.undeformed += 1;
             undeformed_volume_hull(&scene.program, curve, settings)
         })?;
-        let deformed_key = key_of(|h| (undeformed_key, scene.keys.deformers).hash(h));
-        let deformed = cached(&mut self.volume_deformed, deformed_key, || {
-            self.builds.deformed += 1;
-            let mut hull = (*undeformed.hull).clone();
-            hull.deform(&scene.stack);
-            Ok(hull)
-        })?;
+        let (_, deformed) = deformed_stage(
+            &mut self.volume_deformed,
+            &mut self.builds,
+            scene,
+            &undeformed,
+        );
         Ok(deformed.hull)
     }
 
@@ -163,6 +157,25 @@ impl HullStages {
             self.deformed.as_ref().map(|s| s.key),
         )
     }
+}
+
+/// The deformed stage of `undeformed` in `slot` (rebuilt when the deformers or the undeformed
+/// hull changed) and its key.
+fn deformed_stage(
+    slot: &mut Option<Stage>,
+    builds: &mut HullBuilds,
+    scene: &CompiledScene,
+    undeformed: &Stage,
+) -> (u64, Stage) {
+    let key = key_of(|h| (undeformed.key, scene.keys.deformers).hash(h));
+    let stage = cached(slot, key, || {
+        builds.deformed += 1;
+        let mut hull = (*undeformed.hull).clone();
+        hull.deform(&scene.stack);
+        Ok(hull)
+    })
+    .unwrap_or_else(|_: HullError| unreachable!("deforming a hull cannot fail"));
+    (key, stage)
 }
 
 /// The stage in `slot` when its key is `key`, else the one `build` makes (stored in `slot`).
