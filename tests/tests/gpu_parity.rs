@@ -435,3 +435,31 @@ fn the_gl_backend_draws_what_vulkan_draws() {
     );
     assert!(score.psnr_db >= PSNR_DB, "{}", score.psnr_db);
 }
+
+/// GPU errors are typed: a scene that cannot be drawn (a skin without its weights) and a frame
+/// larger than the device allows are told apart, and the message says what to do.
+#[test]
+fn gpu_errors_say_what_is_wrong() {
+    use sinew_gpu::GpuError;
+    let (_gpu, renderer) = shared_renderer();
+    let curve = CurveOptions::default();
+    let error = renderer
+        .render(&load("arm-skin"), nlst(), &curve, &[])
+        .unwrap_err();
+    assert!(matches!(error, GpuError::Scene(_)), "{error:?}");
+    let mut huge = load("creature-grab");
+    huge.render.width = 16384;
+    huge.render.height = 16384;
+    let error = renderer
+        .render(&huge, Method::Undeformed, &curve, &[])
+        .unwrap_err();
+    assert!(matches!(error, GpuError::DeviceLimit(_)), "{error:?}");
+    assert!(error.to_string().contains("--backend cpu"), "{error}");
+    let error = renderer
+        .render(&load("bent-bar"), Method::GroundTruth, &curve, &[])
+        .unwrap_err();
+    assert!(
+        matches!(error, GpuError::CpuOnly("ground-truth")),
+        "{error:?}"
+    );
+}

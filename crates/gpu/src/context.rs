@@ -33,6 +33,13 @@ pub enum GpuError {
          nlst-plus and volume); use --backend cpu"
     )]
     CpuOnly(&'static str),
+    /// The scene cannot be drawn: its brushes do not compile, its deformers do not build, or
+    /// its hull cannot be extracted.
+    #[error("the scene cannot be drawn: {0}")]
+    Scene(#[from] sinew_core::trace::method::RenderError),
+    /// The frame does not fit this device's limits (the message names the limit and the size).
+    #[error("{0}; render smaller or use --backend cpu")]
+    DeviceLimit(String),
     /// The request does not fit the program or the device (stack depth, constant count, size).
     #[error("{0}")]
     Invalid(String),

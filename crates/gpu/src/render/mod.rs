@@ -42,7 +42,7 @@ use sinew_core::image::{Render, Termination};
 use sinew_core::live::{CompiledScene, HullStages, TraceError, Tracer, Viewport};
 use sinew_core::scene::Scene;
 use sinew_core::trace::RenderControl;
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
+use sinew_core::trace::method::{CurveOptions, Method, MethodRender, RenderError};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
@@ -248,8 +248,7 @@ impl<'a> GpuRenderer<'a> {
         weights: &[SharedWeights],
     ) -> Result<GpuRender, GpuError> {
         KernelMethod::new(method)?;
-        let compiled =
-            CompiledScene::new(scene, weights).map_err(|e| GpuError::Invalid(e.to_string()))?;
+        let compiled = CompiledScene::new(scene, weights)?;
         let mut hulls = HullStages::new(curve.clone());
         self.render_view(&compiled, &mut hulls, &Viewport::of_scene(scene, method))
     }
@@ -263,7 +262,6 @@ impl<'a> GpuRenderer<'a> {
         view: &Viewport,
     ) -> Result<GpuRender, GpuError> {
         let method = KernelMethod::new(view.method)?;
-        let invalid = |e: &dyn std::fmt::Display| GpuError::Invalid(e.to_string());
         let (deformers, weights, edits) = if method.uses_hull() {
             (
                 scene.scene.deformers.as_slice(),
@@ -279,12 +277,12 @@ impl<'a> GpuRenderer<'a> {
         let (hull, triangles_before) = match method {
             KernelMethod::Undeformed => (None, 0),
             KernelMethod::Volume(settings) => {
-                let hull = hulls.volume(scene, &settings).map_err(|e| invalid(&e))?;
+                let hull = hulls.volume(scene, &settings).map_err(RenderError::from)?;
                 let count = hull.triangle_count() as u64;
                 (Some(hull), count)
             }
             _ => {
-                let (hull, before) = hulls.curved(scene, view).map_err(|e| invalid(&e))?;
+                let (hull, before) = hulls.curved(scene, view).map_err(RenderError::from)?;
                 (Some(hull), before)
             }
         };
@@ -311,8 +309,10 @@ impl<'a> GpuRenderer<'a> {
         );
         let pixel_bytes = u64::from(w) * u64::from(h) * std::mem::size_of::<Pixel>() as u64;
         if pixel_bytes > device.limits().max_storage_buffer_binding_size {
-            return Err(GpuError::Invalid(format!(
-                "a {w}×{h} frame does not fit one storage buffer on this device"
+            return Err(GpuError::DeviceLimit(format!(
+                "a {w}×{h} frame needs {pixel_bytes} bytes of pixels, more than this device's \
+                 max_storage_buffer_binding_size ({})",
+                device.limits().max_storage_buffer_binding_size
             )));
         }
         let hull_buffers = hull.as_deref().map(|hull| HullBuffers::new(context, hull));
