@@ -3,7 +3,7 @@
 //! Bar (from the GPU issue): at 128×128, GPU `nlst` against CPU `nlst`: pixels whose hit/miss
 //! differs ≤ 0.2 %, depth difference p99 ≤ 0.05 % of the scene diagonal on common hits, and S
 //! evaluations per pixel within 5 % on average. Both sides trace the same hull (built once, on the
-//! CPU, by `curved_hull`), with the same settings as the accuracy tests (hit threshold 0.005 pixel
+//! CPU, by `HullStages::curved`), with the same settings as the accuracy tests (hit threshold 0.005 pixel
 //! footprints, 1024 iterations).
 //!
 //! These tests need an adapter and FAIL without one (the error says what to install); they never

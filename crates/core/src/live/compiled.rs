@@ -4,6 +4,7 @@ use crate::deform::{DeformerStack, SharedWeights};
 use crate::ir::Program;
 use crate::scene::Scene;
 use crate::trace::method::RenderError;
+use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 
 /// Which derived data a scene determines, as hashes: equal keys mean the stage built from the
@@ -65,29 +66,36 @@ impl CompiledScene {
     }
 }
 
-fn undeformed_key(scene: &Scene, program: &Program) -> u64 {
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    for ins in &program.instrs {
-        std::mem::discriminant(&ins.op).hash(&mut h);
-        ins.offset.hash(&mut h);
-    }
-    for c in &program.consts {
-        c.to_bits().hash(&mut h);
-    }
-    for b in &scene.deformed_brushes {
-        std::mem::discriminant(&b.op).hash(&mut h);
-        b.blend.to_bits().hash(&mut h);
-    }
-    scene.render.hull_resolution.hash(&mut h);
+/// The hash of what `f` feeds the hasher: the one way stage keys are made.
+pub(super) fn key_of(f: impl FnOnce(&mut DefaultHasher)) -> u64 {
+    let mut h = DefaultHasher::new();
+    f(&mut h);
     h.finish()
 }
 
+fn undeformed_key(scene: &Scene, program: &Program) -> u64 {
+    key_of(|h| {
+        for ins in &program.instrs {
+            std::mem::discriminant(&ins.op).hash(h);
+            ins.offset.hash(h);
+        }
+        for c in &program.consts {
+            c.to_bits().hash(h);
+        }
+        for b in &scene.deformed_brushes {
+            std::mem::discriminant(&b.op).hash(h);
+            b.blend.to_bits().hash(h);
+        }
+        scene.render.hull_resolution.hash(h);
+    })
+}
+
 fn deformers_key(scene: &Scene, weights: &[SharedWeights]) -> u64 {
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    // Debug output of f32 round-trips exactly, so equal text means equal parameters.
-    format!("{:?}", scene.deformers).hash(&mut h);
-    for w in weights {
-        (std::sync::Arc::as_ptr(w) as *const () as usize).hash(&mut h);
-    }
-    h.finish()
+    key_of(|h| {
+        // Debug output of f32 round-trips exactly, so equal text means equal parameters.
+        format!("{:?}", scene.deformers).hash(h);
+        for w in weights {
+            (std::sync::Arc::as_ptr(w) as *const () as usize).hash(h);
+        }
+    })
 }

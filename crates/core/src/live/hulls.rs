@@ -10,7 +10,7 @@
 //! Each stage holds the key it was built for; asking for a stage whose key is unchanged returns
 //! the cached hull. [`HullBuilds`] counts the builds that really ran.
 
-use super::compiled::CompiledScene;
+use super::compiled::{CompiledScene, key_of};
 use super::viewport::Viewport;
 use crate::camera::Camera;
 use crate::hull::{HullError, HullMesh};
@@ -65,11 +65,6 @@ impl HullStages {
         }
     }
 
-    /// The options the hulls are built with.
-    pub fn curve(&self) -> &CurveOptions {
-        &self.curve
-    }
-
     /// How many builds of each stage ran so far.
     pub fn builds(&self) -> HullBuilds {
         self.builds
@@ -95,7 +90,7 @@ impl HullStages {
         let (deformed_key, deformed) =
             deformed_stage(&mut self.deformed, &mut self.builds, scene, &undeformed);
         let before = deformed.hull.triangle_count() as u64;
-        if curve.subdivision_px <= 0.0 || curve.subdivision_levels == 0 {
+        if !curve.subdivides() {
             return Ok((deformed.hull, before));
         }
         let (w, h) = view.traced_size();
@@ -148,15 +143,6 @@ impl HullStages {
         );
         Ok(deformed.hull)
     }
-
-    /// The keys the cached undeformed and deformed curved hulls were built for, if any (for
-    /// tests and diagnostics).
-    pub fn cached_keys(&self) -> (Option<u64>, Option<u64>) {
-        (
-            self.undeformed.as_ref().map(|s| s.key),
-            self.deformed.as_ref().map(|s| s.key),
-        )
-    }
 }
 
 /// The deformed stage of `undeformed` in `slot` (rebuilt when the deformers or the undeformed
@@ -194,12 +180,6 @@ fn cached(
     };
     *slot = Some(stage.clone());
     Ok(stage)
-}
-
-fn key_of(f: impl FnOnce(&mut std::collections::hash_map::DefaultHasher)) -> u64 {
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    f(&mut h);
-    h.finish()
 }
 
 fn hash_hull_settings(curve: &CurveOptions, h: &mut impl Hasher) {

@@ -90,6 +90,11 @@ impl Default for CurveOptions {
 }
 
 impl CurveOptions {
+    /// Whether hull triangles are subdivided for the view at all.
+    pub fn subdivides(&self) -> bool {
+        self.subdivision_px > 0.0 && self.subdivision_levels > 0
+    }
+
     /// The default options with the scene's own hull resolution, when it sets one
     /// (`render.hull_resolution`).
     pub fn for_scene(scene: &Scene) -> Self {
@@ -254,28 +259,9 @@ pub(crate) fn trace_on_cpu(
     Ok(out)
 }
 
-/// The deformed hull the curved-ray methods start from, and its triangle count before
-/// subdivision: [`undeformed_curved_hull`] deformed by `stack`, then [`subdivide_for_view`] for
-/// the scene's camera and size. The GPU renderer rasterizes the same hull; a live view gets the
-/// same stages cached from [`HullStages::curved`].
-pub fn curved_hull(
-    scene: &Scene,
-    program: &crate::ir::Program,
-    stack: &DeformerStack,
-    curve: &CurveOptions,
-) -> Result<(crate::hull::HullMesh, u64), HullError> {
-    let mut hull = undeformed_curved_hull(scene, program, &curve.hull)?;
-    hull.deform(stack);
-    let before = hull.triangle_count() as u64;
-    let size = (scene.render.width, scene.render.height);
-    if curve.subdivision_px > 0.0 && curve.subdivision_levels > 0 {
-        hull = subdivide_for_view(&hull, stack, &scene.camera, size, curve);
-    }
-    Ok((hull, before))
-}
-
 /// The undeformed hull of the curved-ray methods: the offset hull of `program`, grown by the
-/// deformed-space edits' blend reach.
+/// deformed-space edits' blend reach. [`HullStages::curved`] deforms it and subdivides it for the
+/// view; the CPU and GPU tracers both draw that hull.
 pub fn undeformed_curved_hull(
     scene: &Scene,
     program: &crate::ir::Program,
@@ -302,7 +288,7 @@ pub fn subdivide_for_view(
     size: (u32, u32),
     curve: &CurveOptions,
 ) -> crate::hull::HullMesh {
-    if curve.subdivision_px <= 0.0 || curve.subdivision_levels == 0 {
+    if !curve.subdivides() {
         return hull.clone();
     }
     let criterion = SubdivisionCriterion::for_camera(
@@ -315,21 +301,9 @@ pub fn subdivide_for_view(
     subdivide(hull, stack, &criterion).0
 }
 
-/// The deformed hull volume mode marches inside: [`undeformed_volume_hull`] deformed by `stack`
-/// (not subdivided). The GPU renderer rasterizes the same hull.
-pub fn volume_hull(
-    program: &crate::ir::Program,
-    stack: &DeformerStack,
-    curve: &CurveOptions,
-    settings: &VolumeSettings,
-) -> Result<crate::hull::HullMesh, HullError> {
-    let mut hull = undeformed_volume_hull(program, curve, settings)?;
-    hull.deform(stack);
-    Ok(hull)
-}
-
 /// The undeformed hull of volume mode: the hull of `program`, grown where needed so it holds the
-/// density's whole support `S < edge/2` ([`VolumeSettings::fits_hull`]).
+/// density's whole support `S < edge/2` ([`VolumeSettings::fits_hull`]). [`HullStages::volume`]
+/// deforms it (no subdivision).
 pub fn undeformed_volume_hull(
     program: &crate::ir::Program,
     curve: &CurveOptions,

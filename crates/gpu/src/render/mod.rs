@@ -3,9 +3,9 @@
 //!
 //! A frame runs in one command buffer:
 //! 1. **Hull pass** ([`hull_pass`]): the hull the CPU builds for the curved-ray methods
-//!    ([`curved_hull`](sinew_core::trace::method::curved_hull): offset surface, deformed, subdivided) is drawn [`HULL_LAYERS`] times for
-//!    entries and as many for exits, depth-peeled, into an array texture holding per pixel the
-//!    ray distance t of each crossing and the interpolated undeformed point.
+//!    ([`HullStages::curved`]: offset surface, deformed, subdivided) is drawn [`HULL_LAYERS`]
+//!    times for entries and as many for exits, depth-peeled, into an array texture holding per
+//!    pixel the ray distance t of each crossing and the interpolated undeformed point.
 //! 2. **Trace pass** (`nlst.wgsl`, `trace_curved`; `trace_undeformed` for plain sphere tracing):
 //!    per pixel, the crossings are paired into intervals as
 //!    `hull::intervals_from_hits` pairs them, and each interval is traced with Newton start
@@ -236,9 +236,8 @@ impl<'a> GpuRenderer<'a> {
     }
 
     /// Renders `scene` with `method`: the one-shot form of [`GpuRenderer::render_view`], which
-    /// compiles the scene and builds its hull stages with `curve` first (as
-    /// [`curved_hull`](sinew_core::trace::method::curved_hull) builds them for the CPU). `weights`
-    /// holds one weight field per skin deformer; they must be grids (see
+    /// compiles the scene and builds its hull stages with `curve` first, as the CPU does.
+    /// `weights` holds one weight field per skin deformer; they must be grids (see
     /// [`DeformEncoding::with_weights`]).
     pub fn render(
         &self,
