@@ -4,10 +4,12 @@
 //! `sdf` holds the distance functions, `shape` the primitive parameters, and [`Brush`] the rest.
 //! Brushes compile into a flat [`crate::ir::Program`]; nothing here is evaluated directly.
 
+mod id;
 mod sdf;
 mod shape;
 mod transform;
 
+pub use id::BrushId;
 pub use sdf::{
     box_distance, capsule_distance, cone_distance, cylinder_distance, ellipsoid_distance,
     rounded_box_distance, sphere_distance, torus_distance,
@@ -25,9 +27,15 @@ pub const MAX_REPEAT_COUNT: u32 = 64;
 pub const MAX_NOISE_OCTAVES: u32 = 6;
 
 /// One brush: a shape placed in space with a colour, joined to the brushes before it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Equality compares what was authored and ignores [`Brush::id`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Brush {
+    /// Which brush this is, for selections, undo and compiled constant ranges; never saved
+    /// (loading gives each brush a fresh one).
+    #[serde(skip)]
+    pub id: BrushId,
     /// A name for the outliner; not used by evaluation.
     #[serde(default)]
     pub name: String,
@@ -64,6 +72,7 @@ impl Brush {
     /// A brush of `shape` at the origin, unioned, with the default colour and no modifiers.
     pub fn new(shape: Shape) -> Self {
         Self {
+            id: BrushId::fresh(),
             name: String::new(),
             shape,
             transform: Transform::default(),
@@ -73,6 +82,20 @@ impl Brush {
             repeat: None,
             displace: None,
             shell: None,
+        }
+    }
+
+    /// This brush with a fresh identity, and fresh ones for the brushes of its group: a
+    /// duplicate that a selection or undo step can tell apart from the original.
+    pub fn with_fresh_ids(mut self) -> Self {
+        self.refresh_ids();
+        self
+    }
+
+    fn refresh_ids(&mut self) {
+        self.id = BrushId::fresh();
+        if let Shape::Group { brushes } = &mut self.shape {
+            brushes.iter_mut().for_each(Brush::refresh_ids);
         }
     }
 
@@ -93,6 +116,33 @@ impl Brush {
         self.op = op;
         self.blend = blend;
         self
+    }
+}
+
+impl PartialEq for Brush {
+    fn eq(&self, other: &Self) -> bool {
+        // Every field is named, so a new field cannot be left out of equality by accident.
+        let Self {
+            id: _,
+            name,
+            shape,
+            transform,
+            color,
+            op,
+            blend,
+            repeat,
+            displace,
+            shell,
+        } = self;
+        *name == other.name
+            && *shape == other.shape
+            && *transform == other.transform
+            && *color == other.color
+            && *op == other.op
+            && *blend == other.blend
+            && *repeat == other.repeat
+            && *displace == other.displace
+            && *shell == other.shell
     }
 }
 

@@ -32,7 +32,7 @@ mod subdivide;
 mod tetra;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use build::{
     HullError, HullSettings, MAX_GRID_VERTICES, MAX_HULL_RESOLUTION, build_hull, extract_isosurface,

@@ -61,7 +61,7 @@ fn hull(program: &Program, resolution: u32) -> HullMesh {
 }
 
 /// A small deterministic generator (xorshift), so failures reproduce.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 
 impl Rng {
     fn next(&mut self) -> f32 {
@@ -87,7 +87,7 @@ impl Rng {
 
 /// Points with |S| < 1e-4, found by Newton projection along the gradient from random points in
 /// the bounds; seeds that do not converge in 64 steps are dropped.
-fn surface_points(program: &Program, count: usize, rng: &mut Rng) -> Vec<Vec3> {
+pub(crate) fn surface_points(program: &Program, count: usize, rng: &mut Rng) -> Vec<Vec3> {
     let mut eval = program.evaluator::<4>();
     let mut single = program.evaluator::<1>();
     let (min, max) = (program.bounds.min, program.bounds.max);

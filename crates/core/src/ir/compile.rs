@@ -2,10 +2,11 @@
 
 use super::{Instr, MAX_STACK_DEPTH, Op, Program};
 use crate::bounds::Aabb;
-use crate::brush::{Brush, CsgOp, Shape};
+use crate::brush::{Brush, BrushId, CsgOp, Shape};
 use crate::noise;
 use crate::validate::{FieldPath, ValidationError};
 use glam::Vec3;
+use std::ops::Range;
 
 /// Why a brush list could not compile.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -29,7 +30,18 @@ struct NodeInfo {
     slope: f32,
 }
 
+/// Where one brush's constants sit in a compiled program: its transform, shape, modifiers and
+/// join (a group's span holds its children's). What an edit of that brush can change.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BrushSpan {
+    /// The brush.
+    pub id: BrushId,
+    /// Its constants, as indices into [`Program::consts`].
+    pub consts: Range<usize>,
+}
+
 struct Compiler {
+    spans: Vec<BrushSpan>,
     instrs: Vec<Instr>,
     consts: Vec<f32>,
     point_depth: usize,
@@ -40,6 +52,15 @@ struct Compiler {
 
 /// Compiles `brushes` (joined in order) into a flat program. `path` names the list for errors.
 pub fn compile_brushes(brushes: &[Brush], path: &FieldPath) -> Result<Program, CompileError> {
+    compile(brushes, path, false).map(|(program, _)| program)
+}
+
+/// [`compile_brushes`], with where each brush's constants went (in emission order; a group's
+/// span comes after its children's).
+pub fn compile_brushes_with_spans(
+    brushes: &[Brush],
+    path: &FieldPath,
+) -> Result<(Program, Vec<BrushSpan>), CompileError> {
     compile(brushes, path, false)
 }
 
@@ -48,11 +69,24 @@ pub fn compile_brushes(brushes: &[Brush], path: &FieldPath) -> Result<Program, C
 /// space, joined with the deformed shape. The program's Lipschitz bound and bounds cover the
 /// edits only.
 pub fn compile_edits(brushes: &[Brush], path: &FieldPath) -> Result<Program, CompileError> {
+    compile(brushes, path, true).map(|(program, _)| program)
+}
+
+/// [`compile_edits`], with where each edit's constants went.
+pub fn compile_edits_with_spans(
+    brushes: &[Brush],
+    path: &FieldPath,
+) -> Result<(Program, Vec<BrushSpan>), CompileError> {
     compile(brushes, path, true)
 }
 
-fn compile(brushes: &[Brush], path: &FieldPath, input: bool) -> Result<Program, CompileError> {
+fn compile(
+    brushes: &[Brush],
+    path: &FieldPath,
+    input: bool,
+) -> Result<(Program, Vec<BrushSpan>), CompileError> {
     let mut c = Compiler {
+        spans: Vec::new(),
         instrs: Vec::new(),
         consts: Vec::new(),
         point_depth: 0,
@@ -76,14 +110,15 @@ fn compile(brushes: &[Brush], path: &FieldPath, input: bool) -> Result<Program, 
     };
     let info = c.list(brushes, 1.0, path, start)?;
     debug_assert_eq!(c.value_depth, 1);
-    Ok(Program {
+    let program = Program {
         instrs: c.instrs,
         consts: c.consts,
         lipschitz: info.lipschitz,
         bounds: info.bounds,
         point_depth: c.max_point_depth,
         value_depth: c.max_value_depth,
-    })
+    };
+    Ok((program, c.spans))
 }
 
 impl Compiler {
@@ -128,6 +163,7 @@ impl Compiler {
         let mut acc = start;
         for (i, brush) in brushes.iter().enumerate() {
             let item_path = path.index(i);
+            let first_const = self.consts.len();
             let skip = (acc.is_some() && brush.op != CsgOp::Intersect).then(|| {
                 let at = self.instrs.len();
                 self.emit(Op::SkipIfFar, &[0.0; 10]);
@@ -204,6 +240,10 @@ impl Compiler {
                         },
                     }
                 }
+            });
+            self.spans.push(BrushSpan {
+                id: brush.id,
+                consts: first_const..self.consts.len(),
             });
         }
         acc.ok_or_else(|| path.error("needs at least one brush"))

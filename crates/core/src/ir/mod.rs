@@ -8,7 +8,10 @@
 
 mod compile;
 
-pub use compile::{CompileError, compile_brushes, compile_edits};
+pub use compile::{
+    BrushSpan, CompileError, compile_brushes, compile_brushes_with_spans, compile_edits,
+    compile_edits_with_spans,
+};
 
 use crate::bounds::Aabb;
 

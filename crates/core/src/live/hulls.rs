@@ -11,7 +11,9 @@
 //! the cached hull. [`HullBuilds`] counts the builds that really ran.
 
 use super::compiled::{CompiledScene, key_of};
+use super::reuse::field_change_bound;
 use super::viewport::Viewport;
+use crate::bounds::Aabb;
 use crate::camera::Camera;
 use crate::hull::{HullError, HullMesh};
 use crate::trace::method::{
@@ -39,6 +41,17 @@ struct Stage {
     hull: Arc<HullMesh>,
 }
 
+/// What the cached undeformed curved hull was built from: what [`field_change_bound`] compares
+/// a later field with, while reuse is on.
+#[derive(Debug, Clone)]
+struct BuiltFrom {
+    brushes: Vec<crate::brush::Brush>,
+    bounds: Aabb,
+    lipschitz: f32,
+    /// The offset's slack over the Lipschitz step, δ · margin / (1 + margin).
+    slack: f32,
+}
+
 /// The cached hull stages of one scene being edited and viewed.
 #[derive(Debug, Clone)]
 pub struct HullStages {
@@ -49,6 +62,9 @@ pub struct HullStages {
     volume_undeformed: Option<Stage>,
     volume_deformed: Option<Stage>,
     builds: HullBuilds,
+    built_from: Option<BuiltFrom>,
+    reuse_enclosing: bool,
+    reuses: u32,
 }
 
 impl HullStages {
@@ -62,7 +78,24 @@ impl HullStages {
             volume_undeformed: None,
             volume_deformed: None,
             builds: HullBuilds::default(),
+            built_from: None,
+            reuse_enclosing: false,
+            reuses: 0,
         }
+    }
+
+    /// Whether a brush edit may keep the undeformed curved hull while it provably still
+    /// encloses the new shape (see [`field_change_bound`]): on during a drag, where a frame
+    /// must come fast; off (the default) for frames that must equal a fresh render bit for bit.
+    /// Turning it off makes the next frame rebuild a hull that was kept.
+    pub fn set_reuse_enclosing(&mut self, on: bool) {
+        self.reuse_enclosing = on;
+    }
+
+    /// How many frames kept an undeformed hull for a changed field because it still encloses
+    /// the new shape.
+    pub fn reuses(&self) -> u32 {
+        self.reuses
     }
 
     /// How many builds of each stage ran so far.
@@ -83,10 +116,33 @@ impl HullStages {
             scene.keys.undeformed.hash(h);
             hash_hull_settings(curve, h);
         });
-        let undeformed = cached(&mut self.undeformed, undeformed_key, || {
-            self.builds.undeformed += 1;
-            undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull)
-        })?;
+        let keep = match &self.undeformed {
+            Some(stage) if stage.key == undeformed_key => true,
+            Some(_) if self.reuse_enclosing && self.still_encloses(scene) => {
+                self.reuses += 1;
+                true
+            }
+            _ => false,
+        };
+        let undeformed = match &self.undeformed {
+            Some(stage) if keep => stage.clone(),
+            _ => {
+                self.builds.undeformed += 1;
+                let hull = undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull)?;
+                self.built_from = scene.scene.deformed_brushes.is_empty().then(|| BuiltFrom {
+                    brushes: scene.scene.brushes.clone(),
+                    bounds: scene.program.bounds,
+                    lipschitz: scene.program.lipschitz,
+                    slack: hull.offset * curve.hull.margin / (1.0 + curve.hull.margin),
+                });
+                let stage = Stage {
+                    key: undeformed_key,
+                    hull: Arc::new(hull),
+                };
+                self.undeformed = Some(stage.clone());
+                stage
+            }
+        };
         let (deformed_key, deformed) =
             deformed_stage(&mut self.deformed, &mut self.builds, scene, &undeformed);
         let before = deformed.hull.triangle_count() as u64;
@@ -116,6 +172,26 @@ impl HullStages {
             ))
         })?;
         Ok((for_view.hull, before))
+    }
+
+    /// Whether the cached undeformed curved hull provably encloses `scene`'s shape: the new
+    /// bounds lie within half the offset of the old ones and the field moved by at most half
+    /// the offset's slack there (the other half absorbs rounding).
+    fn still_encloses(&self, scene: &CompiledScene) -> bool {
+        let (Some(from), Some(stage)) = (&self.built_from, &self.undeformed) else {
+            return false;
+        };
+        if !scene.scene.deformed_brushes.is_empty() {
+            return false;
+        }
+        let region = from.bounds.expand(0.5 * stage.hull.offset);
+        let new = scene.program.bounds;
+        if !(region.contains(new.min) && region.contains(new.max)) {
+            return false;
+        }
+        let lipschitz = from.lipschitz.max(scene.program.lipschitz);
+        field_change_bound(&from.brushes, &scene.scene.brushes, &region, lipschitz)
+            .is_some_and(|delta| delta <= 0.5 * from.slack)
     }
 
     /// The deformed hull volume mode marches inside (not subdivided; view-independent).

@@ -23,13 +23,17 @@
 
 mod compiled;
 mod hulls;
+mod reuse;
 mod tracer;
 mod viewport;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod update_tests;
 
-pub use compiled::{CompiledScene, StageKeys};
+pub use compiled::{CompiledScene, Field, StageKeys, Update};
 pub use hulls::{HullBuilds, HullStages};
+pub use reuse::field_change_bound;
 pub use tracer::{CpuTracer, TraceError, Tracer};
 pub use viewport::{Quality, Viewport};

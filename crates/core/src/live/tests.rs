@@ -6,7 +6,7 @@ use crate::trace::method::{CurveOptions, Method, render_scene};
 use crate::trace::nlst::NlstSettings;
 use crate::trace::{CancelToken, RenderControl};
 use glam::Vec3;
-use std::sync::mpsc;
+use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 /// The default creature twisted about its long axis, at `size`².
@@ -180,5 +180,81 @@ fn a_render_cancelled_from_another_thread_returns_early_without_an_image() {
     assert!(
         rows < 256,
         "{rows} of 512 rows were traced after the cancel"
+    );
+}
+
+#[test]
+fn a_drag_keeps_the_undeformed_hull_while_it_provably_encloses_the_shape() {
+    use crate::hull::HullBvh;
+    use crate::hull::tests::{Rng, surface_points};
+    let mut scene = Scene::default_scene();
+    scene.deformers.clear(); // the deformed hull is then the undeformed one, to check directly
+    scene.render.width = 24;
+    scene.render.height = 24;
+    let curve = CurveOptions {
+        subdivision_px: 0.0,
+        ..CurveOptions::default()
+    };
+    let mut hulls = HullStages::new(curve);
+    hulls.set_reuse_enclosing(true);
+    let view = Viewport::of_scene(&scene, nlst());
+    frame_after(&scene, &mut hulls, &view);
+    let first = hulls
+        .curved(&CompiledScene::new(&scene, &[]).unwrap(), &view)
+        .unwrap()
+        .0;
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut hits = Vec::new();
+    // Small steps of a drag: the belly moves 1 mm a frame; the hull is kept while it encloses.
+    let mut kept = 0;
+    for step in 1..=40 {
+        let belly = scene
+            .brushes
+            .iter_mut()
+            .find(|b| b.name == "belly")
+            .unwrap();
+        belly.transform.translation.y -= 0.001;
+        let compiled = CompiledScene::new(&scene, &[]).unwrap();
+        let (hull, _) = hulls.curved(&compiled, &view).unwrap();
+        if hulls.builds().undeformed > 1 {
+            break;
+        }
+        kept = step;
+        assert!(
+            Arc::ptr_eq(&hull, &first),
+            "step {step}: a kept hull is the same hull"
+        );
+        let bvh = HullBvh::build(&hull);
+        for p in surface_points(&compiled.program, 60, &mut rng) {
+            assert!(
+                bvh.contains(p, &mut hits),
+                "step {step}: {p} of the new surface is outside the kept hull"
+            );
+        }
+    }
+    assert!(kept >= 3, "the hull was kept for {kept} steps only");
+    assert!(
+        kept < 40,
+        "the hull was kept after moving 4 cm: the slack must run out"
+    );
+    assert_eq!(hulls.reuses(), kept as u32);
+    // The rebuilt hull serves the field it was built for, so reuse starts over: one more step
+    // is kept, and turning reuse off then rebuilds for the current field, as a fresh render does.
+    let rebuilt = hulls.builds().undeformed;
+    let belly = scene
+        .brushes
+        .iter_mut()
+        .find(|b| b.name == "belly")
+        .unwrap();
+    belly.transform.translation.y -= 0.001;
+    let compiled = CompiledScene::new(&scene, &[]).unwrap();
+    hulls.curved(&compiled, &view).unwrap();
+    assert_eq!(hulls.builds().undeformed, rebuilt, "kept after the rebuild");
+    hulls.set_reuse_enclosing(false);
+    hulls.curved(&compiled, &view).unwrap();
+    assert_eq!(
+        hulls.builds().undeformed,
+        rebuilt + 1,
+        "rebuilt once reuse is off"
     );
 }
