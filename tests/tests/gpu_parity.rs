@@ -9,8 +9,9 @@
 //! These tests need an adapter and FAIL without one (the error says what to install); they never
 //! skip. `scripts/test` installs Mesa's software Vulkan.
 
+use sinew_core::image::metrics::accuracy_against;
 use sinew_core::scene::Scene;
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
+use sinew_core::trace::method::{CurveOptions, Method, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_gpu::{GpuContext, GpuRenderer};
 use std::path::Path;
@@ -66,7 +67,7 @@ struct Parity {
 
 fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method) -> Parity {
     let scene = load(name);
-    let weights = sinew_editor::weights_for(name);
+    let weights = sinew_eval::weights_for(name);
     let curve = CurveOptions::default();
     let cpu = render_scene(&scene, method, &curve, &weights, &|_| {})
         .unwrap_or_else(|e| panic!("{name} on the CPU: {e}"));
@@ -74,11 +75,7 @@ fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method) -> Parity {
         .render(&scene, method, &curve, &weights)
         .unwrap_or_else(|e| panic!("{name} on the GPU: {e}"));
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
-    let as_method = MethodRender {
-        render: gpu.render.clone(),
-        ..cpu.clone()
-    };
-    let score = sinew_editor::accuracy_against(diagonal, &as_method, &cpu);
+    let score = accuracy_against(diagonal, &gpu.render, &cpu.render);
     let mean = |evals: &[u32]| evals.iter().map(|&e| e as f64).sum::<f64>() / evals.len() as f64;
     let parity = Parity {
         mismatch: score.mismatch_pct / 100.0,
@@ -307,11 +304,7 @@ fn deformed_space_brushes_match_the_cpu() {
         .render(&scene, Method::Nlst(settings), &curve, &[])
         .unwrap();
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
-    let as_method = MethodRender {
-        render: gpu.render.clone(),
-        ..cpu.clone()
-    };
-    let score = sinew_editor::accuracy_against(diagonal, &as_method, &cpu);
+    let score = accuracy_against(diagonal, &gpu.render, &cpu.render);
     let mean = |evals: &[u32]| evals.iter().map(|&e| e as f64).sum::<f64>() / evals.len() as f64;
     let ratio = mean(&gpu.render.evals) / mean(&cpu.render.evals);
     println!(
@@ -372,7 +365,7 @@ fn both_tracers_draw_a_live_view_from_the_same_stages() {
             );
             frame
         });
-        let score = sinew_editor::accuracy_against(diagonal, &gpu, &cpu);
+        let score = accuracy_against(diagonal, &gpu.render, &cpu.render);
         println!(
             "orbit {orbit}°: mismatch {:.4} %, depth p99 {:.5} % of the diagonal, PSNR {:.1} dB",
             score.mismatch_pct,
@@ -427,8 +420,7 @@ fn the_gl_backend_draws_what_vulkan_draws() {
         "the volume was marched"
     );
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
-    let cpu_like = |frame: sinew_gpu::GpuRender| frame.into_method_render(volume);
-    let score = sinew_editor::accuracy_against(diagonal, &cpu_like(gl_frame), &cpu_like(vk_frame));
+    let score = accuracy_against(diagonal, &gl_frame.render, &vk_frame.render);
     assert!(
         score.mismatch_pct <= 0.2 && score.depth_p99_rel <= 0.0005,
         "{score:?}"

@@ -32,7 +32,7 @@ fn run(scene: &Scene, name: &str, method: Method) -> MethodRender {
         scene,
         method,
         &CurveOptions::default(),
-        &sinew_editor::weights_for(name),
+        &sinew_eval::weights_for(name),
         &|_| {},
     )
     .unwrap_or_else(|e| panic!("{name} with {}: {e}", method.name()))
@@ -42,7 +42,7 @@ fn run(scene: &Scene, name: &str, method: Method) -> MethodRender {
 /// hits as a fraction of the scene diagonal.
 fn compare(scene: &Scene, a: &MethodRender, truth: &MethodRender) -> (f64, f64) {
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
-    let score = sinew_editor::accuracy_against(diagonal, a, truth);
+    let score = sinew_core::image::metrics::accuracy_against(diagonal, &a.render, &truth.render);
     (score.mismatch_pct / 100.0, score.depth_p99_rel)
 }
 

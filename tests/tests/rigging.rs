@@ -7,6 +7,7 @@
 
 use glam::{Quat, Vec3};
 use sinew_core::deform::{Deformer, Skin, Top4Weights, WeightField};
+use sinew_core::image::metrics::accuracy_against;
 use sinew_core::rig::{pose_scene, scene_weights};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, render_scene};
@@ -142,7 +143,7 @@ fn posed_arm_with_bbw_weights_matches_ground_truth() {
     let truth = render(Method::GroundTruth);
     let nlst = render(Method::Nlst(NlstSettings::default()));
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
-    let score = sinew_editor::accuracy_against(diagonal, &nlst, &truth);
+    let score = accuracy_against(diagonal, &nlst.render, &truth.render);
     let evals = nlst.render.stats("nlst", 0.0).sdf_evals_per_pixel_mean;
     eprintln!(
         "posed arm, BBW weights: mismatch {:.3} %, p99 depth error {:.4} % of diagonal, {evals:.2} S evals/pixel, {} fold-over pixels",
@@ -371,8 +372,8 @@ fn nlst_draws_the_tail_to_head_pose() {
         &CurveOptions::default(),
     );
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
-    let score = sinew_editor::accuracy_against(diagonal, &nlst, &mesh);
-    let coarse_score = sinew_editor::accuracy_against(diagonal, &coarse, &mesh);
+    let score = accuracy_against(diagonal, &nlst.render, &mesh.render);
+    let coarse_score = accuracy_against(diagonal, &coarse.render, &mesh.render);
     eprintln!(
         "tail to head, nlst (64-cell hull) against the mesh: mismatch {:.3} %, p99 {:.3} %; \
          with the default 32-cell hull: mismatch {:.3} %",

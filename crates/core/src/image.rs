@@ -1,5 +1,9 @@
 //! Render output shared by every tracer: per-pixel colour, depth, cost and termination, plus
-//! the summary statistics and the PFM depth writer.
+//! the summary statistics and the PFM depth writer; [`metrics`] scores a render against a
+//! reference and [`heatmap`] draws per-pixel costs.
+
+pub mod heatmap;
+pub mod metrics;
 
 use glam::Vec3;
 use serde::Serialize;

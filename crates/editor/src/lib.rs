@@ -2,17 +2,12 @@
 //! can drive exactly what the binary runs.
 
 mod backend;
-mod eval;
 mod export_cmd;
-mod heatmap;
 mod import_cmd;
 mod render_cmd;
 
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
-
-pub use eval::{Accuracy, accuracy_against, weights_for};
-pub use heatmap::colormap;
 
 /// sinew: sculpt, deform and render signed-distance-field shapes.
 #[derive(Parser)]
@@ -28,7 +23,7 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// Sweep every method over its parameters on the benchmark scenes against the ground truth;
     /// write tables, charts and image grids.
-    Eval(eval::EvalArgs),
+    Eval(sinew_eval::EvalArgs),
     /// Export the (posed) surface as a binary glTF mesh, or with --skinned the rest surface with
     /// its skeleton, weights and animations.
     ExportMesh(export_cmd::ExportArgs),
@@ -56,7 +51,7 @@ where
     };
     match cli.command {
         Command::Render(args) => render_cmd::run(&args),
-        Command::Eval(args) => eval::run(&args),
+        Command::Eval(args) => sinew_eval::run(&args),
         Command::ExportMesh(args) => export_cmd::run(&args),
         Command::ImportGltf(args) => import_cmd::run(&args),
     }

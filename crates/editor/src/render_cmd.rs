@@ -5,12 +5,12 @@
 mod animation;
 
 use crate::backend::{self, Backend};
-use crate::heatmap;
 use animation::{FrameRange, frame_file_name, pose};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sinew_core::deform::{Deformer, SharedWeights};
 use sinew_core::hull::HullSettings;
+use sinew_core::image::heatmap;
 use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::{Scene, check_resolution};
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender};

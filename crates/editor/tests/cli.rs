@@ -50,3 +50,36 @@ fn oversized_resolution_is_refused() {
         "stderr: {err}"
     );
 }
+
+/// `sinew eval` names no folder of the build machine (its benchmark scenes are built in): the help
+/// shows no path under this workspace, and run from an empty folder an unknown scene name is
+/// refused with the built-in names listed.
+#[test]
+fn eval_needs_no_folder_of_the_build_machine() {
+    let workspace = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap();
+    let help = sinew().args(["eval", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("--assets <DIR>"), "help: {help}");
+    assert!(
+        !help.contains(&*workspace.to_string_lossy()),
+        "the help names a folder of the build machine: {help}"
+    );
+
+    let dir = std::env::temp_dir().join(format!("sinew-cli-eval-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = sinew()
+        .current_dir(&dir)
+        .args(["eval", "--scenes", "no-such-scene", "--out", "out"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("no-such-scene") && err.contains("twisted-bar"),
+        "stderr: {err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

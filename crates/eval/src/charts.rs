@@ -1,18 +1,18 @@
 //! The evaluation's charts (plotters, PNG and SVG): error against cost, log–log, one panel per
 //! scene, one curve per method, the Pareto front over all methods marked.
 
-use super::Row;
-use super::sweep::{BAR_MISMATCH, BAR_P99};
+use crate::Row;
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use sinew_core::image::metrics::{BAR_MISMATCH, BAR_P99};
 use std::path::Path;
 use std::sync::Once;
 
 /// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/DejaVuSans-LICENSE.txt`): plotters'
 /// `ab_glyph` text needs a registered font, and bundling one makes the charts the same on every
 /// machine.
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the bundled font as plotters' `sans-serif` (once).
 pub fn register_font() {

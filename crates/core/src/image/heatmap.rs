@@ -1,4 +1,5 @@
-//! Heatmap of per-pixel costs with a legend: a colour bar labelled with its range.
+//! Heatmap of per-pixel costs with a legend: a colour bar labelled with its range (`sinew render
+//! --heatmap`, `--error-map` and the evaluation's image grids).
 
 /// Width of the legend strip to the right of the map, in pixels.
 const LEGEND_WIDTH: u32 = 44;

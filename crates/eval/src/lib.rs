@@ -1,22 +1,29 @@
-//! `sinew eval`: sweeps every method of `sinew render` over its parameter on the benchmark
-//! scenes, scores each render against `ground-truth`, and writes tables, charts and image grids.
+//! The evaluation tooling behind `sinew eval`: sweeps every method of `sinew render` over its
+//! parameter on the benchmark scenes, scores each render against `ground-truth` (with
+//! `sinew_core::image::metrics`), and writes tables, charts and image grids. Its own crate
+//! because it brings its own heavy dependency, plotters.
 //!
 //! Outputs in `--out`: `results.csv` and `results.json` (one row per scene × method × setting),
 //! `summary.json` and `summary.md` (the headline at the accuracy bar), the charts
 //! `error_vs_evals`, `error_vs_wall`, `error_vs_triangles` and `mismatch_vs_evals` (PNG and
 //! SVG), and the image grids `grid_methods.png` and `grid_start_points.png`.
+//!
+//! The benchmark scenes are built in ([`assets`]), so an installed `sinew eval` runs from any
+//! folder; `--assets DIR` reads them from `DIR` instead.
+#![warn(missing_docs)]
 
+pub mod assets;
 mod charts;
 mod grids;
 mod sweep;
 mod weights;
 
-pub use sweep::{Error as Accuracy, compare as accuracy_against};
 pub use weights::weights_for;
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
+use sinew_core::image::metrics::{Accuracy, accuracy_against};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{Method, MethodRender, render_scene};
 use std::collections::BTreeMap;
@@ -24,6 +31,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The folder of `assets/` the benchmark scenes are in.
+const SCENE_FOLDER: &str = "deformed";
 /// The benchmark scenes, in `assets/deformed`.
 const ALL_SCENES: [&str; 5] = [
     "twisted-bar",
@@ -38,24 +47,51 @@ const QUICK_SCENES: [&str; 2] = ["twisted-bar", "creature-grab"];
 const GRID_SCENE: &str = "twisted-bar";
 
 /// Arguments of `sinew eval`.
-#[derive(clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct EvalArgs {
     /// A short sweep (two scenes, few settings, 64×64) that finishes in well under two minutes.
     #[arg(long)]
-    quick: bool,
-    /// Scenes to evaluate: names in the assets folder (twisted-bar, bent-bar, creature-grab,
+    pub quick: bool,
+    /// Scenes to evaluate: benchmark scene names (twisted-bar, bent-bar, creature-grab,
     /// creature-ffd, arm-skin) or paths to RON files; default all (two with --quick).
     #[arg(long, value_delimiter = ',', num_args = 1..)]
-    scenes: Vec<String>,
+    pub scenes: Vec<String>,
     /// Image width and height in pixels (default 128, 64 with --quick).
     #[arg(long)]
-    size: Option<u32>,
-    /// Folder holding the benchmark scenes.
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/deformed"))]
-    assets: PathBuf,
+    pub size: Option<u32>,
+    /// Folder to read the named scenes from, as DIR/NAME.ron (default: the benchmark scenes built
+    /// into sinew, those of assets/deformed).
+    #[arg(long, value_name = "DIR")]
+    pub assets: Option<PathBuf>,
     /// Folder to write the results, charts and grids to (created if missing).
     #[arg(long)]
-    out: PathBuf,
+    pub out: PathBuf,
+}
+
+/// Loads the scene `name` of `--scenes`: the file when `name` ends in `.ron`, else
+/// `DIR/NAME.ron` with `--assets DIR`, else the built-in benchmark scene of that name. Returns the
+/// name its rows carry (the file stem) and the scene.
+pub fn load_scene(name: &str, assets: Option<&Path>) -> Result<(String, Scene)> {
+    let path =
+        if name.ends_with(".ron") {
+            PathBuf::from(name)
+        } else if let Some(dir) = assets {
+            dir.join(format!("{name}.ron"))
+        } else {
+            let asset = assets::find_in(SCENE_FOLDER, name).with_context(|| {
+            format!(
+                "no benchmark scene is called {name:?}: the built-in ones are {}; pass a path to a \
+                 .ron file, or --assets DIR to read DIR/{name}.ron",
+                assets::names_in(SCENE_FOLDER).collect::<Vec<_>>().join(", ")
+            )
+        })?;
+            return Ok((name.to_owned(), asset.scene()?));
+        };
+    let scene = Scene::load(&path)?;
+    let stem = path
+        .file_stem()
+        .map_or_else(|| name.to_owned(), |s| s.to_string_lossy().into_owned());
+    Ok((stem, scene))
 }
 
 /// One row of `results.csv` / `results.json`: a scene rendered by one method with one setting.
@@ -119,7 +155,8 @@ pub struct Headline {
     pub small_step_over_nlst: Option<f64>,
 }
 
-/// Runs `sinew eval`.
+/// Runs `sinew eval`: renders, scores and writes everything `args` asks for, reporting progress
+/// and the headline per scene on stderr.
 pub fn run(args: &EvalArgs) -> Result<()> {
     let size = args.size.unwrap_or(if args.quick { 64 } else { 128 });
     anyhow::ensure!((16..=1024).contains(&size), "--size must be in 16..=1024");
@@ -132,16 +169,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     };
     let mut scenes = Vec::new();
     for name in &names {
-        let path = if name.ends_with(".ron") {
-            PathBuf::from(name)
-        } else {
-            args.assets.join(format!("{name}.ron"))
-        };
-        let mut scene = Scene::load(&path)?;
+        let (stem, mut scene) = load_scene(name, args.assets.as_deref())?;
         sweep::prepare(&mut scene, size);
-        let stem = path
-            .file_stem()
-            .map_or_else(|| name.clone(), |s| s.to_string_lossy().into_owned());
         scenes.push((stem, scene));
     }
     std::fs::create_dir_all(&args.out)
@@ -182,7 +211,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             let (r, ms) = timed(v)?;
             let error = match v.method {
                 Method::Undeformed => None,
-                _ => Some(sweep::compare(diagonal, &r, &truth)),
+                _ => Some(accuracy_against(diagonal, &r.render, &truth.render)),
             };
             rows.push(row(name, size, v, &r, ms, error));
             if name == GRID_SCENE && grids::shows(v) {
@@ -217,7 +246,7 @@ fn row(
     v: &sweep::Variant,
     r: &MethodRender,
     wall_ms: f64,
-    error: Option<sweep::Error>,
+    error: Option<Accuracy>,
 ) -> Row {
     let stats = r.render.stats(v.name(), wall_ms);
     let pixels = (stats.width as f64 * stats.height as f64).max(1.0);
@@ -443,4 +472,35 @@ fn write_tables(out: &Path, rows: &[Row], headlines: &[Headline]) -> Result<()> 
         );
     }
     write("summary.md", md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn named_scenes_are_built_in_and_assets_overrides_them() {
+        let (name, scene) = load_scene("twisted-bar", None).unwrap();
+        assert_eq!(name, "twisted-bar");
+        let err = format!("{:#}", load_scene("no-such-scene", None).unwrap_err());
+        assert!(
+            err.contains("no-such-scene") && err.contains("bent-bar, creature-ffd"),
+            "the error names the built-in scenes: {err}"
+        );
+
+        // With --assets DIR the scene is DIR/NAME.ron, and nothing else.
+        let dir = std::env::temp_dir().join(format!("sinew-eval-assets-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut changed = scene.clone();
+        changed.render.width = 37;
+        changed.save(&dir.join("twisted-bar.ron")).unwrap();
+        let (name, from_dir) = load_scene("twisted-bar", Some(&dir)).unwrap();
+        assert_eq!((name.as_str(), from_dir.render.width), ("twisted-bar", 37));
+        let err = format!("{:#}", load_scene("bent-bar", Some(&dir)).unwrap_err());
+        assert!(
+            err.contains("bent-bar.ron"),
+            "the error names the file: {err}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -1,21 +1,11 @@
 //! Skinning weights for the evaluation's and the tests' scenes: bounded biharmonic weights from
 //! `sinew_core::rig`, through the default on-disk cache.
 
+use crate::assets;
 use anyhow::{Context, Result};
 use sinew_core::deform::SharedWeights;
 use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::Scene;
-use std::path::{Path, PathBuf};
-
-/// The asset file of a scene name: `assets/deformed/NAME.ron`, else `assets/scenes/NAME.ron`,
-/// else `assets/stress/NAME.ron`.
-fn asset_path(name: &str) -> Option<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
-    ["deformed", "scenes", "stress"]
-        .iter()
-        .map(|dir| root.join(dir).join(format!("{name}.ron")))
-        .find(|p| p.is_file())
-}
 
 /// The weight fields `scene` needs, one per skin (none without skins).
 pub fn weights_for_scene(scene: &Scene) -> Result<Vec<SharedWeights>> {
@@ -24,15 +14,15 @@ pub fn weights_for_scene(scene: &Scene) -> Result<Vec<SharedWeights>> {
 }
 
 /// The skin weight fields an asset scene needs, by its name (`arm-skin`, `creature`, …): bounded
-/// biharmonic weights of the asset's skins, from the cache when it holds them. Empty for a name
-/// that is no asset or a scene without skins.
+/// biharmonic weights of the built-in asset's skins (see [`assets::find`]), from the cache when
+/// it holds them. Empty for a name that is no asset or a scene without skins.
 ///
 /// # Panics
 /// When an asset's weights cannot be computed (the asset tests load and weigh every asset).
 pub fn weights_for(name: &str) -> Vec<SharedWeights> {
-    let Some(path) = asset_path(name) else {
+    let Some(asset) = assets::find(name) else {
         return Vec::new();
     };
-    let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    weights_for_scene(&scene).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()))
+    let scene = asset.scene().unwrap_or_else(|e| panic!("{e}"));
+    weights_for_scene(&scene).unwrap_or_else(|e| panic!("{}: {e:#}", asset.path()))
 }

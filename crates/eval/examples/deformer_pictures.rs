@@ -1,6 +1,6 @@
 //! Renders the small pictures of `docs/deformers.md`: one deformed asset scene per deformer kind,
 //! drawn by non-linear sphere tracing. Run from the repository root:
-//! `cargo run --release -p sinew-editor --example deformer_pictures`.
+//! `cargo run --release -p sinew-eval --example deformer_pictures`.
 
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, render_scene};
@@ -20,7 +20,7 @@ fn main() -> anyhow::Result<()> {
         let mut scene = Scene::load(&Path::new("assets/deformed").join(format!("{name}.ron")))?;
         scene.render.width = 192;
         scene.render.height = 192;
-        let weights = sinew_editor::weights_for(name);
+        let weights = sinew_eval::weights_for(name);
         let method = Method::Nlst(NlstSettings::default());
         let r = render_scene(&scene, method, &CurveOptions::default(), &weights, &|_| {})?;
         let path = out.join(format!("{picture}.png"));

@@ -1,16 +1,10 @@
-//! What `sinew eval` sweeps (methods × settings), how it loads the benchmark scenes, and how a
-//! render is scored against the ground truth.
+//! What `sinew eval` sweeps (methods × settings) and how it prepares the benchmark scenes; renders
+//! are scored against the ground truth by `sinew_core::image::metrics`.
 
-use serde::Serialize;
 use sinew_core::hull::HullSettings;
 use sinew_core::scene::Scene;
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
+use sinew_core::trace::method::{CurveOptions, Method};
 use sinew_core::trace::nlst::NlstSettings;
-
-/// The accuracy bar of the NLST issue: hit/miss disagreement on at most this fraction of pixels…
-pub const BAR_MISMATCH: f64 = 0.005;
-/// …and a 99th-percentile depth error on common hits of at most this fraction of the diagonal.
-pub const BAR_P99: f64 = 0.001;
 
 /// One method with one setting of its parameters.
 #[derive(Debug, Clone)]
@@ -161,60 +155,4 @@ pub fn prepare(scene: &mut Scene, size: u32) {
     scene.render.height = size;
     scene.render.hit_threshold = 0.005;
     scene.render.max_iterations = 1024;
-}
-
-/// Error of a render against the ground truth.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Error {
-    /// Pixels where one hits and the other misses, in percent.
-    pub mismatch_pct: f64,
-    /// Root mean square depth error on common hits, as a fraction of the bounds diagonal.
-    pub depth_rmse_rel: f64,
-    /// 99th-percentile depth error on common hits, as a fraction of the bounds diagonal.
-    pub depth_p99_rel: f64,
-    /// Peak signal-to-noise ratio of the 8-bit sRGB image, in dB (capped at 99 for identical
-    /// images).
-    pub psnr_db: f64,
-    /// Whether the render meets the accuracy bar.
-    pub meets_bar: bool,
-}
-
-/// Scores `a` against `truth`: hit/miss mismatch, depth RMSE and 99th percentile relative to
-/// `diagonal`, and image PSNR. The evaluation and the accuracy tests both judge by it.
-pub fn compare(diagonal: f64, a: &MethodRender, truth: &MethodRender) -> Error {
-    let mut mismatch = 0usize;
-    let mut errors = Vec::new();
-    for (x, y) in a.render.depth.iter().zip(&truth.render.depth) {
-        match (x.is_finite(), y.is_finite()) {
-            (true, true) => errors.push(((x - y).abs() as f64) / diagonal),
-            (false, false) => {}
-            _ => mismatch += 1,
-        }
-    }
-    errors.sort_by(f64::total_cmp);
-    let p99 = errors
-        .get(((errors.len().max(1) - 1) as f64 * 0.99) as usize)
-        .copied()
-        .unwrap_or(0.0);
-    let rmse = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64).sqrt();
-    let (ia, ib) = (a.render.to_srgb8(), truth.render.to_srgb8());
-    let mse = ia
-        .iter()
-        .zip(&ib)
-        .map(|(&p, &q)| (p as f64 - q as f64).powi(2))
-        .sum::<f64>()
-        / ia.len().max(1) as f64;
-    let psnr = if mse > 0.0 {
-        (10.0 * (255.0f64 * 255.0 / mse).log10()).min(99.0)
-    } else {
-        99.0
-    };
-    let fraction = mismatch as f64 / a.render.depth.len().max(1) as f64;
-    Error {
-        mismatch_pct: fraction * 100.0,
-        depth_rmse_rel: rmse,
-        depth_p99_rel: p99,
-        psnr_db: psnr,
-        meets_bar: fraction <= BAR_MISMATCH && p99 <= BAR_P99,
-    }
 }

@@ -2,10 +2,12 @@
 //! every joint on a slice through that joint (colour map inside the shape, grey outside, the
 //! joint a white dot), and posed renders drawn by non-linear sphere tracing. Prints the weight
 //! computation's figures. Run from the repository root:
-//! `cargo run --release -p sinew-editor --example rigging_pictures`.
+//! `cargo run --release -p sinew-eval --example rigging_pictures`.
 
 use glam::Vec3;
 use sinew_core::deform::{Deformer, GridWeights, Skin, WeightField};
+use sinew_core::image::heatmap;
+use sinew_core::image::metrics::accuracy_against;
 use sinew_core::rig::{pose_scene, solve_bbw};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, render_scene};
@@ -55,7 +57,7 @@ fn weight_slice(scene: &Scene, weights: &GridWeights, joint: usize, at: Vec3) ->
                         w = jw.weight;
                     }
                 });
-                sinew_editor::colormap(w.clamp(0.0, 1.0))
+                heatmap::colormap(w.clamp(0.0, 1.0))
             };
             rgb.extend_from_slice(&colour);
         }
@@ -122,7 +124,7 @@ fn main() -> anyhow::Result<()> {
             Path::new("assets/deformed").join(format!("{name}.ron"))
         };
         let mut scene = Scene::load(&path)?;
-        let weights = sinew_editor::weights_for(name);
+        let weights = sinew_eval::weights_for(name);
         if let Some((clip, time)) = clip {
             pose_scene(&mut scene, Some(clip), time)?;
         }
@@ -137,7 +139,7 @@ fn main() -> anyhow::Result<()> {
             &r.render.to_srgb8(),
         )?;
     }
-    compare_tail_to_head(&sinew_editor::weights_for("creature-tail-to-head"))?;
+    compare_tail_to_head(&sinew_eval::weights_for("creature-tail-to-head"))?;
     Ok(())
 }
 
@@ -164,7 +166,7 @@ fn compare_tail_to_head(weights: &[sinew_core::deform::SharedWeights]) -> anyhow
     let (mesh, mesh_s) = render(Method::Mesh { resolution: 128 })?;
     let (nlst, nlst_s) = render(Method::Nlst(NlstSettings::default()))?;
     for (name, r, secs) in [("mesh", &mesh, mesh_s), ("nlst", &nlst, nlst_s)] {
-        let score = sinew_editor::accuracy_against(diagonal, r, &truth);
+        let score = accuracy_against(diagonal, &r.render, &truth.render);
         println!(
             "  {name}: {secs:.1} s; against the ground truth: mismatch {:.2} %, p99 {:.3} % of the diagonal; {} fold-over pixels; {:.2} S evals/pixel",
             score.mismatch_pct,
@@ -173,7 +175,7 @@ fn compare_tail_to_head(weights: &[sinew_core::deform::SharedWeights]) -> anyhow
             r.render.stats("", 0.0).sdf_evals_per_pixel_mean
         );
     }
-    let score = sinew_editor::accuracy_against(diagonal, &nlst, &mesh);
+    let score = accuracy_against(diagonal, &nlst.render, &mesh.render);
     println!(
         "  nlst against mesh: mismatch {:.2} %, p99 {:.3} % of the diagonal",
         score.mismatch_pct,

@@ -2,11 +2,11 @@
 //! heatmap beside it, and the start points' linearization error E(p) before and after adaptive
 //! subdivision and with Newton refinement.
 
-use super::sweep::Variant;
-use crate::heatmap;
+use crate::sweep::Variant;
 use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use sinew_core::deform::SharedWeights;
+use sinew_core::image::heatmap;
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
 use sinew_core::trace::nlst::NlstSettings;
@@ -42,7 +42,7 @@ struct Cell {
 
 /// Places `cells` in a grid, `COLS` per row, with their labels above, and writes a PNG.
 fn compose(path: &Path, cells: &[Cell]) -> Result<()> {
-    super::charts::register_font();
+    crate::charts::register_font();
     let cw = cells
         .iter()
         .map(|c| c.width)

@@ -4,10 +4,13 @@
 //! - `nlst` reaches the bar at fewer S evaluations per pixel than any `small-step` setting that
 //!   reaches it, on every quick scene;
 //! - `naive` does not reach it on the twisted bar.
+//!
+//! It runs from an empty folder with no `--assets`, as an installed `sinew` would: the benchmark
+//! scenes must come from the library, not from a path of the build machine or the working folder.
 
 use serde_json::Value;
+use sinew_eval::EvalArgs;
 use std::path::Path;
-use std::process::Command;
 
 fn field<'a>(row: &'a Value, key: &str) -> &'a Value {
     row.get(key)
@@ -32,15 +35,20 @@ fn check_file(dir: &Path, name: &str) {
 
 #[test]
 fn quick_eval_supports_the_claims() {
-    let dir = std::env::temp_dir().join(format!("sinew-eval-quick-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args(["eval", "--quick", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "sinew eval --quick failed: {stderr}");
+    let root = std::env::temp_dir().join(format!("sinew-eval-quick-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (empty, dir) = (root.join("empty"), root.join("out"));
+    std::fs::create_dir_all(&empty).unwrap();
+    // The only test in this binary, so changing the process's folder affects no other.
+    std::env::set_current_dir(&empty).unwrap();
+    sinew_eval::run(&EvalArgs {
+        quick: true,
+        scenes: Vec::new(),
+        size: None,
+        assets: None,
+        out: dir.clone(),
+    })
+    .unwrap_or_else(|e| panic!("sinew eval --quick failed: {e:#}"));
 
     for chart in [
         "error_vs_evals",
@@ -106,5 +114,5 @@ fn quick_eval_supports_the_claims() {
         field(naive, "mismatch_pct"),
         field(naive, "depth_p99_rel")
     );
-    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&root).unwrap();
 }
