@@ -3,9 +3,12 @@
 //!
 //! - `plain`: a frame with every stage already built (compiled scene, hulls): the trace alone.
 //! - `orbit`: the camera moves; only the view's hull subdivision is rebuilt.
-//! - `deformer edit`: the Kelvinlet's centre moves; the scene is recompiled and the hull
-//!   deformed and subdivided again, the undeformed hull reused.
+//! - `deformer edit`: the Kelvinlet's centre moves; the compiled scene is updated
+//!   ([`CompiledScene::update`], constants only) and the hull deformed and subdivided again, the
+//!   undeformed hull reused.
 //! - `brush edit`: a brush grows; the undeformed hull is rebuilt too.
+//! - `brush drag`: a brush moves by ±1 mm with [`HullStages::set_reuse_enclosing`] on, as the
+//!   editor does during a drag: the undeformed hull is kept while it provably encloses the shape.
 //! - `cancel`: a 512² frame cancelled after its first rows, from the cancel to the return.
 //!
 //! The bench prints the hull builds each case ran, read from [`HullStages::builds`].
@@ -73,6 +76,7 @@ fn live(c: &mut Criterion) {
     // Deformer edit: the Kelvinlet's centre moves back and forth.
     let mut hulls = HullStages::new(curve.clone());
     let mut edited = scene.clone();
+    let mut live = CompiledScene::new(&scene, &[]).unwrap();
     let mut k = 0;
     group.bench_function("deformer edit", |b| {
         b.iter(|| {
@@ -80,8 +84,8 @@ fn live(c: &mut Criterion) {
             if let Some(Deformer::Kelvinlet(kelvinlet)) = edited.deformers.first_mut() {
                 kelvinlet.centre += Vec3::new(0.0, if k % 2 == 0 { 0.01 } else { -0.01 }, 0.0);
             }
-            let compiled = CompiledScene::new(&edited, &[]).unwrap();
-            frame(&compiled, &mut hulls, &view);
+            live.update(&edited, &[]).unwrap();
+            frame(&live, &mut hulls, &view);
         })
     });
     println!("deformer edit: {:?} over {k} frames", hulls.builds());
@@ -89,16 +93,46 @@ fn live(c: &mut Criterion) {
     // Brush edit: the first brush grows and shrinks.
     let mut hulls = HullStages::new(curve.clone());
     let mut edited = scene.clone();
+    let mut live = CompiledScene::new(&scene, &[]).unwrap();
     let mut k = 0;
     group.bench_function("brush edit", |b| {
         b.iter(|| {
             k += 1;
             edited.brushes[0].transform.scale *= if k % 2 == 0 { 1.01 } else { 1.0 / 1.01 };
-            let compiled = CompiledScene::new(&edited, &[]).unwrap();
-            frame(&compiled, &mut hulls, &view);
+            live.update(&edited, &[]).unwrap();
+            frame(&live, &mut hulls, &view);
         })
     });
     println!("brush edit: {:?} over {k} frames", hulls.builds());
+
+    let mut hulls = HullStages::new(curve.clone());
+    hulls.set_reuse_enclosing(true);
+    let mut edited = scene.clone();
+    let mut live = CompiledScene::new(&scene, &[]).unwrap();
+    let mut k = 0;
+    group.bench_function("brush drag", |b| {
+        b.iter(|| {
+            k += 1;
+            edited.brushes[1].transform.translation.y += if k % 2 == 0 { 0.001 } else { -0.001 };
+            live.update(&edited, &[]).unwrap();
+            frame(&live, &mut hulls, &view);
+        })
+    });
+    println!(
+        "brush drag: {:?} and {} kept hulls over {k} frames",
+        hulls.builds(),
+        hulls.reuses()
+    );
+    let mut k = 0;
+    let mut live = CompiledScene::new(&scene, &[]).unwrap();
+    let mut edited = scene.clone();
+    group.bench_function("update alone", |b| {
+        b.iter(|| {
+            k += 1;
+            edited.brushes[1].transform.translation.y += if k % 2 == 0 { 0.001 } else { -0.001 };
+            live.update(&edited, &[]).unwrap()
+        })
+    });
     group.finish();
 
     // Cancellation latency on a 512² frame, five tries.

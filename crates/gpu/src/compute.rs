@@ -89,7 +89,11 @@ pub(crate) fn read_back(
     readback.map_async(wgpu::MapMode::Read, .., move |result| {
         let _ = sender.send(result);
     });
-    let readback_error = |e: &dyn std::fmt::Display| GpuError::Readback(e.to_string());
+    // A lost device is the likelier cause of a failed wait or map: say so when it is.
+    let readback_error = |e: &dyn std::fmt::Display| match context.check_alive() {
+        Err(lost) => lost,
+        Ok(()) => GpuError::Readback(e.to_string()),
+    };
     device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| readback_error(&e))?;
@@ -100,7 +104,11 @@ pub(crate) fn read_back(
     let view = readback
         .get_mapped_range(..)
         .map_err(|e| readback_error(&e))?;
-    Ok(view.to_vec())
+    let bytes = view.to_vec();
+    drop(view);
+    // Kept buffers are mapped again next frame.
+    readback.unmap();
+    Ok(bytes)
 }
 
 /// A compute-stage buffer binding of type `ty` at `binding`.

@@ -2,6 +2,7 @@
 
 use std::fmt;
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// What the GPU path can fail with.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +44,10 @@ pub enum GpuError {
     /// The request does not fit the program or the device (stack depth, constant count, size).
     #[error("{0}")]
     Invalid(String),
+    /// The device was lost (a driver reset, a removed GPU, or `destroy`); the message is wgpu's
+    /// reason. Nothing drawn on it survives: make a new context (or fall back to the CPU).
+    #[error("the GPU device was lost ({0}); restart the renderer or use --backend cpu")]
+    DeviceLost(String),
 }
 
 /// A wgpu device and queue on the adapter the environment asks for.
@@ -58,6 +63,8 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// Pipelines created on `device` through [`GpuContext::pipeline_created`].
     pipelines_built: AtomicU32,
+    /// Why the device was lost, once wgpu has said so.
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 impl fmt::Debug for GpuContext {
@@ -91,12 +98,32 @@ impl GpuContext {
 
     /// A context on a device an application already holds (an eframe window's, from
     /// `egui_wgpu::RenderState`): the renderer then draws on the window's own device and queue.
+    ///
+    /// The context installs the device's lost callback (replacing any earlier one), so that
+    /// every later frame fails with [`GpuError::DeviceLost`].
     pub fn from_parts(adapter: wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
+        let lost = Arc::new(Mutex::new(None));
+        let record = Arc::clone(&lost);
+        device.set_device_lost_callback(move |reason, message| {
+            let why = format!("{reason:?}: {message}");
+            *record.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
+        });
         Self {
             adapter,
             device,
             queue,
             pipelines_built: AtomicU32::new(0),
+            lost,
+        }
+    }
+
+    /// `Err(GpuError::DeviceLost)` once the device is lost, with wgpu's reason.
+    pub fn check_alive(&self) -> Result<(), GpuError> {
+        // Lets wgpu run callbacks it has queued, the lost callback among them.
+        let _ = self.device.poll(wgpu::PollType::Poll);
+        match self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone() {
+            Some(why) => Err(GpuError::DeviceLost(why)),
+            None => Ok(()),
         }
     }
 

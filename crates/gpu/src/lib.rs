@@ -29,6 +29,6 @@ pub use context::{GpuContext, GpuError};
 pub use kernels::deform::{DeformKind, GpuDeformStack, GpuDeformer};
 pub use kernels::eval::GpuEvaluator;
 pub use program::{GpuInstr, GpuProgram, ProgramHeader};
-pub use render::{GpuRender, GpuRenderer, runs_on_gpu};
+pub use render::{GpuRender, GpuRenderer, RecordedFrame, runs_on_gpu};
 /// The wgpu this crate is built on, for callers that name its types (backends, formats).
 pub use wgpu;

@@ -93,18 +93,7 @@ pub struct HullBuffers {
 impl HullBuffers {
     /// Uploads `hull`'s deformed and undeformed vertex positions (interleaved) and triangles.
     pub fn new(context: &GpuContext, hull: &HullMesh) -> Self {
-        let mut vertices: Vec<f32> = Vec::with_capacity(hull.deformed.len() * 6);
-        for (d, u) in hull.deformed.iter().zip(&hull.undeformed) {
-            vertices.extend_from_slice(&[d.x, d.y, d.z, u.x, u.y, u.z]);
-        }
-        let mut indices: Vec<u32> = hull.triangles.iter().flatten().copied().collect();
-        let index_count = indices.len() as u32;
-        if vertices.is_empty() {
-            vertices.resize(6, 0.0);
-        }
-        if indices.is_empty() {
-            indices.resize(3, 0);
-        }
+        let (vertices, indices) = Self::contents(hull);
         Self {
             vertices: buffer_with(
                 context,
@@ -118,7 +107,38 @@ impl HullBuffers {
                 bytemuck::cast_slice(&indices),
                 wgpu::BufferUsages::INDEX,
             ),
-            index_count,
+            index_count: hull.triangles.len() as u32 * 3,
+        }
+    }
+
+    /// The vertex data (deformed and undeformed positions, interleaved) and the indices of
+    /// `hull`, each padded to one element when empty.
+    pub(crate) fn contents(hull: &HullMesh) -> (Vec<f32>, Vec<u32>) {
+        let mut vertices: Vec<f32> = Vec::with_capacity(hull.deformed.len() * 6);
+        for (d, u) in hull.deformed.iter().zip(&hull.undeformed) {
+            vertices.extend_from_slice(&[d.x, d.y, d.z, u.x, u.y, u.z]);
+        }
+        let mut indices: Vec<u32> = hull.triangles.iter().flatten().copied().collect();
+        if vertices.is_empty() {
+            vertices.resize(6, 0.0);
+        }
+        if indices.is_empty() {
+            indices.resize(3, 0);
+        }
+        (vertices, indices)
+    }
+
+    /// Buffers already filled with [`HullBuffers::contents`] of a hull of `triangles`
+    /// triangles (a renderer's kept buffers).
+    pub(crate) fn from_buffers(
+        vertices: wgpu::Buffer,
+        indices: wgpu::Buffer,
+        triangles: usize,
+    ) -> Self {
+        Self {
+            vertices,
+            indices,
+            index_count: triangles as u32 * 3,
         }
     }
 }

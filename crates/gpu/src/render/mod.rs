@@ -22,9 +22,11 @@
 //! scene — a moved brush, a changed deformer — only fills buffers ([`GpuRenderer::pipelines_built`]
 //! counts builds; a test checks it stays put).
 
+mod blit;
 mod frame;
 pub mod hull_pass;
 mod programs;
+mod resources;
 #[cfg(test)]
 mod tests;
 mod volume;
@@ -34,16 +36,17 @@ pub use frame::{Frame, Hit, Pixel, method_prelude, termination_name, termination
 pub use hull_pass::{HULL_LAYERS, HullBuffers, HullPass, RasterParams};
 pub use programs::PackedPrograms;
 
-use crate::compute::{ComputeModule, buffer_with, storage_entry};
+use crate::compute::{ComputeModule, storage_entry};
 use crate::context::{GpuContext, GpuError};
 use crate::kernels::deform::{DeformEncoding, GpuLayer};
+use resources::FrameResources;
 use sinew_core::deform::SharedWeights;
 use sinew_core::image::{Render, Termination};
 use sinew_core::live::{CompiledScene, HullStages, TraceError, Tracer, Viewport};
 use sinew_core::scene::Scene;
 use sinew_core::trace::RenderControl;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, RenderError};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 /// The NLST kernel's entry point and bindings.
@@ -75,6 +78,22 @@ pub fn runs_on_gpu(method: Method) -> Result<(), GpuError> {
     KernelMethod::new(method).map(|_| ())
 }
 
+/// A frame recorded into an encoder by [`GpuRenderer::record_view`], its pixels still on the
+/// GPU.
+#[derive(Debug, Clone, Copy)]
+pub struct RecordedFrame {
+    /// Traced width in pixels.
+    pub width: u32,
+    /// Traced height in pixels.
+    pub height: u32,
+    /// Hull triangles before subdivision (0 for the undeformed method).
+    pub triangles_before_subdivision: u64,
+    /// Hull triangles drawn.
+    pub triangles: u64,
+    /// Time to build or fetch the hull on the CPU (and upload it).
+    pub hull_time: Duration,
+}
+
 /// A GPU frame and what it cost.
 #[derive(Debug, Clone)]
 pub struct GpuRender {
@@ -89,7 +108,7 @@ pub struct GpuRender {
     pub triangles: u64,
     /// Time to build the hull on the CPU (and upload it).
     pub hull_time: Duration,
-    /// Time from submitting the frame to having its pixels back.
+    /// Time to fill the buffers, record, run and read back the frame: everything but the hull.
     pub gpu_time: Duration,
 }
 
@@ -159,6 +178,8 @@ pub struct GpuRenderer<'a> {
     trace_undeformed: OnceLock<wgpu::ComputePipeline>,
     trace_volume: OnceLock<wgpu::ComputePipeline>,
     shade: OnceLock<wgpu::ComputePipeline>,
+    resources: Mutex<FrameResources>,
+    blit: blit::Blit,
 }
 
 impl<'a> GpuRenderer<'a> {
@@ -202,6 +223,8 @@ impl<'a> GpuRenderer<'a> {
             trace_undeformed: OnceLock::new(),
             trace_volume: OnceLock::new(),
             shade: OnceLock::new(),
+            resources: Mutex::new(FrameResources::new()),
+            blit: blit::Blit::new(context)?,
         })
     }
 
@@ -230,6 +253,11 @@ impl<'a> GpuRenderer<'a> {
         })
     }
 
+    /// The context this renderer draws on.
+    pub fn context(&self) -> &'a GpuContext {
+        self.context
+    }
+
     /// The adapter's name.
     pub fn adapter_name(&self) -> String {
         self.context.adapter_name()
@@ -253,13 +281,79 @@ impl<'a> GpuRenderer<'a> {
     }
 
     /// Draws `view` of `scene` on the GPU, taking the hull from `hulls` (built or deformed on the
-    /// CPU only when its stage key changed) and reading the pixels back.
+    /// CPU only when its stage key changed) and reading the pixels back: [`GpuRenderer::record_view`]
+    /// into an encoder of its own, submitted, then the pixels copied back to the CPU.
     pub fn render_view(
         &self,
         scene: &CompiledScene,
         hulls: &mut HullStages,
         view: &Viewport,
     ) -> Result<GpuRender, GpuError> {
+        let started = Instant::now();
+        let context = self.context;
+        let mut encoder = context.device.create_command_encoder(&Default::default());
+        let recorded = self.record_view(scene, hulls, view, &mut encoder)?;
+        let (w, h) = (recorded.width, recorded.height);
+        let pixel_bytes = u64::from(w) * u64::from(h) * std::mem::size_of::<Pixel>() as u64;
+        let data = {
+            let mut resources = self.resources();
+            let res = &mut *resources;
+            context.checked("reading a frame back", || {
+                res.readback
+                    .reserve(context, pixel_bytes, &mut res.allocations);
+                encoder.copy_buffer_to_buffer(
+                    res.pixels.buffer(),
+                    0,
+                    res.readback.buffer(),
+                    0,
+                    pixel_bytes,
+                );
+                context.queue.submit([encoder.finish()]);
+            })?;
+            crate::compute::read_back(context, res.readback.buffer())?
+        };
+        let gpu_time = started.elapsed().saturating_sub(recorded.hull_time);
+        let pixels: &[Pixel] = bytemuck::cast_slice(&data[..pixel_bytes as usize]);
+        let mut render = Render::new(w, h);
+        let mut deformer_evals_total = 0u64;
+        for (k, px) in pixels.iter().enumerate() {
+            render.color[k] = glam::Vec3::new(px.color[0], px.color[1], px.color[2]);
+            render.depth[k] = if px.color[3] >= 0.0 {
+                px.color[3]
+            } else {
+                f32::INFINITY
+            };
+            render.evals[k] = px.counts[0];
+            render.shading_evals[k] = px.counts[1];
+            render.termination[k] = *Termination::ALL
+                .get(px.counts[2] as usize)
+                .unwrap_or(&Termination::MaxIterations);
+            deformer_evals_total += u64::from(px.counts[3]);
+        }
+        Ok(GpuRender {
+            render,
+            deformer_evals_total,
+            triangles_before_subdivision: recorded.triangles_before_subdivision,
+            triangles: recorded.triangles,
+            hull_time: recorded.hull_time,
+            gpu_time,
+        })
+    }
+
+    /// Records the passes that draw `view` of `scene` into `encoder` (an application's, e.g.
+    /// egui's in `egui_wgpu::CallbackTrait::prepare`), without submitting or reading back. The
+    /// pixels stay on the GPU in the renderer's pixel buffer, for [`GpuRenderer::draw_recorded`]
+    /// to paint, until the next frame is recorded. Buffers and textures are the renderer's own,
+    /// kept across frames and grown only when a frame needs more
+    /// ([`GpuRenderer::allocations`]).
+    pub fn record_view(
+        &self,
+        scene: &CompiledScene,
+        hulls: &mut HullStages,
+        view: &Viewport,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<RecordedFrame, GpuError> {
+        self.context.check_alive()?;
         let method = KernelMethod::new(view.method)?;
         let (deformers, weights, edits) = if method.uses_hull() {
             (
@@ -314,39 +408,16 @@ impl<'a> GpuRenderer<'a> {
                 device.limits().max_storage_buffer_binding_size
             )));
         }
-        let hull_buffers = hull.as_deref().map(|hull| HullBuffers::new(context, hull));
+        let mut resources = self.resources();
+        let res = &mut *resources;
+        if let Some(hull) = &hull {
+            res.hull_for(context, hull);
+        }
         let hull_time = started.elapsed();
 
         let passes = self.passes(method)?;
-        let started = Instant::now();
-        let bytes = context.checked("rendering a frame", || {
-            let layers = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("sinew hull layers"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 2 * HULL_LAYERS,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: hull_pass::LAYER_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            });
-            let mut encoder = device.create_command_encoder(&Default::default());
-            let size = frame::scene_size(&programs.base);
-            // Without a hull (the undeformed method) the passes only clear the layers.
-            self.hull_pass.record(
-                context,
-                &mut encoder,
-                hull_buffers.as_ref(),
-                &layers,
-                &view.camera,
-                (w, h),
-                (1e-4 * size, 2.0 * scene.scene.render.max_distance + size),
-            );
+        context.checked("recording a frame", || {
+            let mut grown = res.layers_for(context, (w, h));
             let mut deform_layers = encoding.layers.clone();
             if deform_layers.is_empty() {
                 deform_layers.push(GpuLayer { kind: 0, offset: 0 });
@@ -355,142 +426,157 @@ impl<'a> GpuRenderer<'a> {
             if deform_data.is_empty() {
                 deform_data.push(0.0);
             }
-            let storage_use = wgpu::BufferUsages::STORAGE;
-            let frame_buffer = buffer_with(
-                context,
-                "sinew frame",
-                bytemuck::bytes_of(&frame),
-                wgpu::BufferUsages::STORAGE,
-            );
-            let instr_buffer = buffer_with(
-                context,
-                "sinew programs",
-                bytemuck::cast_slice(&programs.instrs),
-                storage_use,
-            );
-            let const_buffer = buffer_with(
-                context,
-                "sinew constants",
-                bytemuck::cast_slice(&programs.consts),
-                storage_use,
-            );
-            let layer_buffer = buffer_with(
-                context,
-                "sinew deform layers",
-                bytemuck::cast_slice(&deform_layers),
-                storage_use,
-            );
-            let data_buffer = buffer_with(
-                context,
-                "sinew deform parameters",
-                bytemuck::cast_slice(&deform_data),
-                storage_use,
-            );
-            let pixels = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sinew pixels"),
-                size: pixel_bytes,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            });
-            let readback = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sinew pixels readback"),
-                size: pixel_bytes,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let layers_view = layers.create_view(&wgpu::TextureViewDescriptor {
-                dimension: Some(wgpu::TextureViewDimension::D2Array),
-                ..Default::default()
-            });
-            let buffers = [
-                &frame_buffer,
-                &instr_buffer,
-                &const_buffer,
-                &layer_buffer,
-                &data_buffer,
-            ];
-            let mut entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
-                .iter()
-                .enumerate()
-                .map(|(binding, buffer)| wgpu::BindGroupEntry {
-                    binding: binding as u32,
-                    resource: buffer.as_entire_binding(),
-                })
-                .collect();
-            entries.push(wgpu::BindGroupEntry {
-                binding: 5,
-                resource: wgpu::BindingResource::TextureView(&layers_view),
-            });
-            entries.push(wgpu::BindGroupEntry {
-                binding: 6,
-                resource: pixels.as_entire_binding(),
-            });
-            let hits = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sinew hits"),
-                size: pixel_bytes,
-                usage: wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
-            });
-            entries.push(wgpu::BindGroupEntry {
-                binding: 7,
-                resource: hits.as_entire_binding(),
-            });
-            let volume_buffer = buffer_with(
-                context,
-                "sinew volume",
-                bytemuck::cast_slice(&volume_data),
-                storage_use,
-            );
-            entries.push(wgpu::BindGroupEntry {
-                binding: 8,
-                resource: volume_buffer.as_entire_binding(),
-            });
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sinew nlst"),
-                layout: self.nlst.layout(),
-                entries: &entries,
-            });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("sinew nlst"),
-                    timestamp_writes: None,
-                });
-                pass.set_bind_group(0, &bind_group, &[]);
-                for pipeline in &passes {
-                    pass.set_pipeline(pipeline);
-                    pass.dispatch_workgroups(w.div_ceil(TILE), h.div_ceil(TILE), 1);
-                }
+            let n = &mut res.allocations;
+            grown |= res.frame.write(context, bytemuck::bytes_of(&frame), n);
+            grown |= res
+                .instrs
+                .write(context, bytemuck::cast_slice(&programs.instrs), n);
+            grown |= res
+                .consts
+                .write(context, bytemuck::cast_slice(&programs.consts), n);
+            grown |= res
+                .deform_layers
+                .write(context, bytemuck::cast_slice(&deform_layers), n);
+            grown |= res
+                .deform_data
+                .write(context, bytemuck::cast_slice(&deform_data), n);
+            grown |= res
+                .volume
+                .write(context, bytemuck::cast_slice(&volume_data), n);
+            grown |= res.pixels.reserve(context, pixel_bytes, n);
+            grown |= res.hits.reserve(context, pixel_bytes, n);
+            grown |= res
+                .blit_params
+                .write(context, bytemuck::cast_slice(&[w, h, 0, 0]), n);
+            if grown || res.bind_group.is_none() {
+                res.bind_group = Some(self.bind_group(res));
+                res.blit_bind_group = None;
             }
-            encoder.copy_buffer_to_buffer(&pixels, 0, &readback, 0, pixel_bytes);
-            context.queue.submit([encoder.finish()]);
-            readback
+            let layers = res
+                .layers
+                .as_ref()
+                .expect("layers_for made the layer texture");
+            let size = frame::scene_size(&programs.base);
+            // Without a hull (the undeformed method) the passes only clear the layers.
+            self.hull_pass.record(
+                context,
+                encoder,
+                hull.as_ref()
+                    .and(res.hull.as_ref().map(|(_, buffers)| buffers)),
+                &layers.texture,
+                &view.camera,
+                (w, h),
+                (1e-4 * size, 2.0 * scene.scene.render.max_distance + size),
+            );
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sinew nlst"),
+                timestamp_writes: None,
+            });
+            pass.set_bind_group(0, res.bind_group.as_ref(), &[]);
+            for pipeline in &passes {
+                pass.set_pipeline(pipeline);
+                pass.dispatch_workgroups(w.div_ceil(TILE), h.div_ceil(TILE), 1);
+            }
         })?;
-        let data = crate::compute::read_back(context, &bytes)?;
-        let gpu_time = started.elapsed();
-        let pixels: &[Pixel] = bytemuck::cast_slice(&data);
-        let mut render = Render::new(w, h);
-        let mut deformer_evals_total = 0u64;
-        for (k, px) in pixels.iter().enumerate() {
-            render.color[k] = glam::Vec3::new(px.color[0], px.color[1], px.color[2]);
-            render.depth[k] = if px.color[3] >= 0.0 {
-                px.color[3]
-            } else {
-                f32::INFINITY
-            };
-            render.evals[k] = px.counts[0];
-            render.shading_evals[k] = px.counts[1];
-            render.termination[k] = *Termination::ALL
-                .get(px.counts[2] as usize)
-                .unwrap_or(&Termination::MaxIterations);
-            deformer_evals_total += u64::from(px.counts[3]);
-        }
-        Ok(GpuRender {
-            render,
-            deformer_evals_total,
+        res.recorded = Some((w, h));
+        Ok(RecordedFrame {
+            width: w,
+            height: h,
             triangles_before_subdivision: triangles_before,
             triangles: hull.as_ref().map_or(0, |h| h.triangle_count() as u64),
             hull_time,
-            gpu_time,
         })
+    }
+
+    /// Paints the colours of the frame last recorded ([`GpuRenderer::record_view`]) over the
+    /// whole viewport of `pass`, a render pass onto a target of `format` (in an egui paint
+    /// callback, egui's pass and its target format). The traced image is stretched to the
+    /// viewport, nearest pixel; sRGB targets get linear colour, others colour encoded as the
+    /// CPU encodes PNGs. The pass must belong to a submission after the recording's.
+    pub fn draw_recorded(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        format: wgpu::TextureFormat,
+    ) -> Result<(), GpuError> {
+        let pipeline = self.blit.pipeline(self.context, format)?;
+        let mut resources = self.resources();
+        let res = &mut *resources;
+        if res.recorded.is_none() {
+            return Err(GpuError::Invalid(
+                "draw_recorded: no frame has been recorded yet".into(),
+            ));
+        }
+        let bind_group = res.blit_bind_group.get_or_insert_with(|| {
+            self.context
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("sinew blit"),
+                    layout: self.blit.layout(),
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: res.blit_params.buffer().as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: res.pixels.buffer().as_entire_binding(),
+                        },
+                    ],
+                })
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &*bind_group, &[]);
+        pass.draw(0..3, 0..1);
+        Ok(())
+    }
+
+    /// Buffers and textures this renderer has allocated for frames so far: a frame after a
+    /// parameter change or a camera move at the same size allocates none (a new hull mesh
+    /// uploads two).
+    pub fn allocations(&self) -> u32 {
+        self.resources().allocations
+    }
+
+    fn resources(&self) -> std::sync::MutexGuard<'_, FrameResources> {
+        self.resources.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn bind_group(&self, res: &FrameResources) -> wgpu::BindGroup {
+        let layers = res
+            .layers
+            .as_ref()
+            .expect("layers_for made the layer texture");
+        let buffers = [
+            &res.frame,
+            &res.instrs,
+            &res.consts,
+            &res.deform_layers,
+            &res.deform_data,
+        ];
+        let mut entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
+            .iter()
+            .enumerate()
+            .map(|(binding, buffer)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource: buffer.buffer().as_entire_binding(),
+            })
+            .collect();
+        entries.push(wgpu::BindGroupEntry {
+            binding: 5,
+            resource: wgpu::BindingResource::TextureView(&layers.view),
+        });
+        for (binding, buffer) in [(6, &res.pixels), (7, &res.hits), (8, &res.volume)] {
+            entries.push(wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.buffer().as_entire_binding(),
+            });
+        }
+        self.context
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sinew nlst"),
+                layout: self.nlst.layout(),
+                entries: &entries,
+            })
     }
 }
