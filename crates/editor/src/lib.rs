@@ -1,6 +1,7 @@
-//! The `sinew` command line (and, later, the eframe editor), as a library so end-to-end tests
-//! can drive exactly what the binary runs.
+//! The `sinew` binary as a library: the eframe editor ([`app`]) and the command line, so
+//! end-to-end tests can drive exactly what the binary runs.
 
+pub mod app;
 mod backend;
 mod export_cmd;
 mod import_cmd;
@@ -10,15 +11,26 @@ use clap::{Parser, Subcommand};
 use std::ffi::OsString;
 
 /// sinew: sculpt, deform and render signed-distance-field shapes.
+///
+/// Without a subcommand, the editor opens on the embedded default creature.
 #[derive(Parser)]
 #[command(name = "sinew", version, about)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+}
+
+/// Arguments of `sinew edit`.
+#[derive(clap::Args)]
+struct EditArgs {
+    /// Scene file (RON) to open; without one, the embedded default creature.
+    scene: Option<std::path::PathBuf>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the editor window on a scene file (or the embedded default creature).
+    Edit(EditArgs),
     /// Render a scene (or the embedded default creature) to a PNG.
     Render(render_cmd::RenderArgs),
     /// Sweep every method over its parameters on the benchmark scenes against the ground truth;
@@ -50,9 +62,11 @@ where
         Err(e) => return Err(anyhow::anyhow!("{}", e.render().to_string().trim_end())),
     };
     match cli.command {
-        Command::Render(args) => render_cmd::run(&args),
-        Command::Eval(args) => sinew_eval::run(&args),
-        Command::ExportMesh(args) => export_cmd::run(&args),
-        Command::ImportGltf(args) => import_cmd::run(&args),
+        None => app::run(None),
+        Some(Command::Edit(args)) => app::run(args.scene),
+        Some(Command::Render(args)) => render_cmd::run(&args),
+        Some(Command::Eval(args)) => sinew_eval::run(&args),
+        Some(Command::ExportMesh(args)) => export_cmd::run(&args),
+        Some(Command::ImportGltf(args)) => import_cmd::run(&args),
     }
 }

@@ -1,0 +1,218 @@
+//! Everything a menu, a shortcut or a panel can ask the editor to do, and how it is done.
+
+use super::SinewApp;
+use super::brush_path::{self, BrushPath};
+use super::files::Purpose;
+use super::orbit::AxisView;
+use super::project::Project;
+use eframe::egui;
+use sinew_core::brush::{Brush, Shape};
+use sinew_core::ir::compile_brushes;
+use sinew_core::scene::Scene;
+use sinew_core::validate::FieldPath;
+use std::path::PathBuf;
+
+/// One request to the editor.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Action {
+    /// Start a new project from the default scene.
+    New,
+    /// Ask for a file to open.
+    Open,
+    /// Open this file.
+    OpenPath(PathBuf),
+    /// Save to the project's file (asks for one if it has none).
+    Save,
+    /// Ask where to save.
+    SaveAs,
+    /// Save to this file and make it the project's file.
+    SaveAsPath(PathBuf),
+    /// Undo the last change.
+    Undo,
+    /// Redo the last undone change.
+    Redo,
+    /// Add a brush of this shape at the view's centre and select it.
+    Add(Shape),
+    /// Delete the selected brush.
+    Delete,
+    /// Duplicate the selected brush.
+    Duplicate,
+    /// Hide or show the brush in the viewport.
+    ToggleHidden(BrushPath),
+    /// Show every hidden brush again.
+    UnhideAll,
+    /// Select a brush, or nothing.
+    Select(Option<BrushPath>),
+    /// Frame the selected brush (the whole scene when nothing is selected).
+    FrameSelected,
+    /// Frame the whole scene.
+    FrameAll,
+    /// Look along an axis; `true` looks from the opposite side.
+    AxisView(AxisView, bool),
+    /// Open the Add popup at this point.
+    AddPopup(egui::Pos2),
+    /// Close the window.
+    Quit,
+}
+
+impl Action {
+    /// Whether the action throws the project away, so unsaved changes need a confirmation.
+    fn discards_project(&self) -> bool {
+        matches!(self, Action::New | Action::OpenPath(_) | Action::Quit)
+    }
+}
+
+impl SinewApp {
+    /// Does `action`, asking first when it would throw away unsaved changes.
+    pub fn apply(&mut self, ctx: &egui::Context, action: Action) {
+        if action.discards_project() && self.project.is_dirty() {
+            self.runtime.confirm = Some(action);
+            return;
+        }
+        self.apply_confirmed(ctx, action);
+    }
+
+    /// Does `action` without asking.
+    pub(super) fn apply_confirmed(&mut self, ctx: &egui::Context, action: Action) {
+        let state = &mut self.state;
+        let scene = &mut self.project.scene;
+        match action {
+            Action::New => self.replace_project(Project::new(Scene::default_scene())),
+            Action::Open => {
+                let dir = self.start_dir();
+                let ctx = ctx.clone();
+                self.runtime
+                    .dialogs
+                    .show(Purpose::Open, dir, move || ctx.request_repaint());
+            }
+            Action::OpenPath(path) => {
+                if let Err(e) = self.open(&path) {
+                    self.state.notice = Some(format!("could not open: {e}"));
+                }
+            }
+            Action::Save => match self.project.path.clone() {
+                Some(path) => self.save_or_notice(path),
+                None => self.apply_confirmed(ctx, Action::SaveAs),
+            },
+            Action::SaveAs => {
+                let dir = self.start_dir();
+                let ctx = ctx.clone();
+                self.runtime
+                    .dialogs
+                    .show(Purpose::SaveAs, dir, move || ctx.request_repaint());
+            }
+            Action::SaveAsPath(path) => self.save_or_notice(path),
+            Action::Undo => {
+                if self.history.undo(scene) {
+                    state.forget_missing(scene);
+                }
+            }
+            Action::Redo => {
+                if self.history.redo(scene) {
+                    state.forget_missing(scene);
+                }
+            }
+            Action::Add(shape) => {
+                let brush = new_brush(scene, shape, state.camera.target);
+                scene.brushes.push(brush);
+                state.select(Some(BrushPath::top(scene.brushes.len() - 1)));
+            }
+            Action::Delete => {
+                if let Some(path) = state.selection.clone() {
+                    match brush_path::remove(scene, &path) {
+                        Ok(_) => state.after_remove(&path),
+                        Err(e) => state.notice = Some(e.to_string()),
+                    }
+                }
+            }
+            Action::Duplicate => {
+                if let Some(path) = state.selection.clone() {
+                    match brush_path::duplicate(scene, &path) {
+                        Ok(copy) => {
+                            state.after_insert(&copy);
+                            state.select(Some(copy));
+                        }
+                        Err(e) => state.notice = Some(e.to_string()),
+                    }
+                }
+            }
+            Action::ToggleHidden(path) => {
+                if !state.hidden.remove(&path) {
+                    state.hidden.insert(path);
+                }
+            }
+            Action::UnhideAll => state.hidden.clear(),
+            Action::Select(path) => state.select(path),
+            Action::FrameSelected => {
+                let bounds = match &state.selection {
+                    // A nested brush is framed through its top-level ancestor, whose transform
+                    // places the whole group.
+                    Some(path) => scene.brushes.get(path.indices()[0]).and_then(|b| {
+                        compile_brushes(std::slice::from_ref(b), &FieldPath::root()).ok()
+                    }),
+                    None => scene.compile().ok(),
+                };
+                if let Some(program) = bounds {
+                    state.camera.frame(&program.bounds);
+                }
+            }
+            Action::FrameAll => {
+                if let Ok(program) = scene.compile() {
+                    state.camera.frame(&program.bounds);
+                }
+            }
+            Action::AxisView(view, opposite) => state.camera.axis_view(view, opposite),
+            Action::AddPopup(pos) => self.runtime.add_popup = Some(pos),
+            Action::Quit => {
+                self.runtime.allow_close = true;
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+        }
+    }
+
+    /// The folder dialogs start in: the project file's.
+    fn start_dir(&self) -> Option<PathBuf> {
+        self.project
+            .path
+            .as_ref()
+            .and_then(|p| p.parent())
+            .map(PathBuf::from)
+    }
+
+    fn save_or_notice(&mut self, path: PathBuf) {
+        match self.save_as(&path) {
+            Ok(()) => self.state.notice = Some(format!("saved {}", path.display())),
+            Err(e) => self.state.notice = Some(format!("could not save: {e}")),
+        }
+    }
+}
+
+/// A brush of `shape` at `at`, named after its kind and numbered to be unique in `scene`.
+fn new_brush(scene: &Scene, shape: Shape, at: glam::Vec3) -> Brush {
+    let kind = match &shape {
+        Shape::Sphere { .. } => "sphere",
+        Shape::Box { .. } => "box",
+        Shape::RoundedBox { .. } => "rounded box",
+        Shape::Capsule { .. } => "capsule",
+        Shape::Cylinder { .. } => "cylinder",
+        Shape::Cone { .. } => "cone",
+        Shape::Torus { .. } => "torus",
+        Shape::Ellipsoid { .. } => "ellipsoid",
+        Shape::Plane => "plane",
+        Shape::Group { .. } => "group",
+    };
+    let taken = |name: &str| scene.brushes.iter().any(|b| b.name == name);
+    let name = (1..)
+        .map(|i| {
+            if i == 1 {
+                kind.to_owned()
+            } else {
+                format!("{kind} {i}")
+            }
+        })
+        .find(|n| !taken(n))
+        .expect("some number is free");
+    let mut brush = Brush::new(shape).at(at);
+    brush.name = name;
+    brush
+}

@@ -1,0 +1,183 @@
+//! The editor's own state: what is selected, hidden and looked at, which panels are open. It is
+//! never written to the scene file; the panel toggles and recent files persist through eframe's
+//! storage between runs.
+
+use super::brush_path::{BrushPath, brush};
+use super::orbit::OrbitCamera;
+use serde::{Deserialize, Serialize};
+use sinew_core::scene::Scene;
+use sinew_core::validate::ValidationError;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+/// Most recent files remembered.
+pub const MAX_RECENT: usize = 8;
+
+/// Which panels are shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Panels {
+    /// The brush list on the left.
+    pub outliner: bool,
+    /// The selected brush's fields on the right.
+    pub properties: bool,
+}
+
+impl Default for Panels {
+    fn default() -> Self {
+        Self {
+            outliner: true,
+            properties: true,
+        }
+    }
+}
+
+/// What the editor remembers between runs.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Persisted {
+    /// Which panels are shown.
+    pub panels: Panels,
+    /// Recently opened or saved files, newest first.
+    pub recent: Vec<PathBuf>,
+}
+
+/// Selection, visibility, view and the messages the panels show.
+#[derive(Debug, Clone)]
+pub struct EditorState {
+    /// The selected brush.
+    pub selection: Option<BrushPath>,
+    /// Brushes left out of the viewport (the file still holds them).
+    pub hidden: BTreeSet<BrushPath>,
+    /// The viewport camera.
+    pub camera: OrbitCamera,
+    /// What persists between runs.
+    pub persisted: Persisted,
+    /// The last value the properties panel refused, with the loader's message.
+    pub field_error: Option<ValidationError>,
+    /// A message for the status bar (a refused edit, a failed save).
+    pub notice: Option<String>,
+}
+
+impl EditorState {
+    /// The state for a freshly opened `scene`: nothing selected, the scene's own camera.
+    pub fn for_scene(scene: &Scene, persisted: Persisted) -> Self {
+        Self {
+            selection: None,
+            hidden: BTreeSet::new(),
+            camera: OrbitCamera::from_camera(&scene.camera),
+            persisted,
+            field_error: None,
+            notice: None,
+        }
+    }
+
+    /// Selects `path` (or nothing), forgetting a refused value shown for the old selection.
+    pub fn select(&mut self, path: Option<BrushPath>) {
+        if self.selection != path {
+            self.field_error = None;
+        }
+        self.selection = path;
+    }
+
+    /// Drops a selection and hidden marks that no longer name a brush of `scene` (after undo or
+    /// redo changed the tree).
+    pub fn forget_missing(&mut self, scene: &Scene) {
+        if self
+            .selection
+            .as_ref()
+            .is_some_and(|p| brush(scene, p).is_none())
+        {
+            self.select(None);
+        }
+        self.hidden.retain(|p| brush(scene, p).is_some());
+    }
+
+    /// Puts `path` first in the recent files.
+    pub fn remember(&mut self, path: PathBuf) {
+        let recent = &mut self.persisted.recent;
+        recent.retain(|p| *p != path);
+        recent.insert(0, path);
+        recent.truncate(MAX_RECENT);
+    }
+
+    /// Shifts the selection and hidden marks after the brush at `removed` was taken out of
+    /// its list: brushes after it move up by one, the brush and its children are forgotten.
+    pub fn after_remove(&mut self, removed: &BrushPath) {
+        let shift = |p: &BrushPath| reindex(p, removed, false);
+        self.hidden = self.hidden.iter().filter_map(shift).collect();
+        let selection = self.selection.as_ref().and_then(shift);
+        self.select(selection);
+    }
+
+    /// Shifts the selection and hidden marks after a brush was inserted at `inserted`.
+    pub fn after_insert(&mut self, inserted: &BrushPath) {
+        let shift = |p: &BrushPath| reindex(p, inserted, true);
+        self.hidden = self.hidden.iter().filter_map(shift).collect();
+        self.selection = self.selection.as_ref().and_then(shift);
+    }
+}
+
+/// `path` after a brush was inserted at or removed from `at`; `None` when `path` was removed.
+fn reindex(path: &BrushPath, at: &BrushPath, inserted: bool) -> Option<BrushPath> {
+    let depth = at.indices().len() - 1;
+    let (p, a) = (path.indices(), at.indices());
+    // Only paths through the same list, at or after the changed index, move.
+    if p.len() <= depth || p[..depth] != a[..depth] || p[depth] < a[depth] {
+        return Some(path.clone());
+    }
+    let mut moved = p.to_vec();
+    if inserted {
+        moved[depth] += 1;
+    } else if p[depth] == a[depth] {
+        return None;
+    } else {
+        moved[depth] -= 1;
+    }
+    let mut out = BrushPath::top(moved[0]);
+    for &i in &moved[1..] {
+        out = out.child(i);
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn removing_a_brush_moves_later_marks_up_and_forgets_its_own() {
+        let mut state = EditorState::for_scene(&Scene::default_scene(), Persisted::default());
+        state.hidden = [
+            BrushPath::top(1),
+            BrushPath::top(3),
+            BrushPath::top(3).child(0),
+            BrushPath::top(5),
+        ]
+        .into();
+        state.select(Some(BrushPath::top(5)));
+        state.after_remove(&BrushPath::top(3));
+        assert_eq!(state.hidden, [BrushPath::top(1), BrushPath::top(4)].into());
+        assert_eq!(state.selection, Some(BrushPath::top(4)));
+        state.after_insert(&BrushPath::top(2));
+        assert_eq!(state.hidden, [BrushPath::top(1), BrushPath::top(5)].into());
+        assert_eq!(state.selection, Some(BrushPath::top(5)));
+    }
+
+    #[test]
+    fn recent_files_are_unique_newest_first_and_bounded() {
+        let mut state = EditorState::for_scene(&Scene::default_scene(), Persisted::default());
+        for i in 0..MAX_RECENT + 3 {
+            state.remember(PathBuf::from(format!("{i}.ron")));
+        }
+        state.remember(PathBuf::from("5.ron"));
+        let recent = &state.persisted.recent;
+        assert_eq!(recent.len(), MAX_RECENT);
+        assert_eq!(recent[0], PathBuf::from("5.ron"));
+        assert_eq!(
+            recent
+                .iter()
+                .filter(|p| p.as_path() == std::path::Path::new("5.ron"))
+                .count(),
+            1
+        );
+    }
+}

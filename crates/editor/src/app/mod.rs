@@ -1,0 +1,279 @@
+//! The editor window: an eframe app over the live rendering seams of `sinew-core`.
+//!
+//! State is kept apart three ways: the [`Project`] (the scene, its file, unsaved changes: what is
+//! saved), the [`EditorState`] (selection, hidden brushes, camera, panels: never in the file;
+//! panels and recent files persist through eframe), and the runtime (the render worker, the
+//! viewport texture, open dialogs: never saved).
+//!
+//! Each frame, the panels draw from the project and state and return [`Action`]s or edit the
+//! scene through the loader's validation; then the actions are applied, the [`History`] settles
+//! the frame's change into one undo step, and the viewport sends the render worker a new request
+//! if the scene or view changed.
+
+mod actions;
+mod add_menu;
+mod brush_path;
+mod check;
+mod editor_state;
+mod files;
+mod history;
+mod menu_bar;
+mod orbit;
+mod outliner;
+mod project;
+mod properties;
+mod render_worker;
+mod shortcuts;
+mod status_bar;
+mod viewport;
+
+pub use actions::Action;
+pub use add_menu::primitives;
+pub use brush_path::BrushPath;
+pub use editor_state::{EditorState, Panels, Persisted};
+pub use history::{History, MAX_BYTES, MAX_STEPS};
+pub use orbit::{AxisView, OrbitCamera};
+pub use project::Project;
+pub use render_worker::{RenderRequest, RenderWorker, RenderedFrame, WorkerEvent};
+pub use shortcuts::{Command, SHORTCUTS};
+
+use eframe::egui;
+use files::FileDialogs;
+use sinew_core::scene::{Scene, SceneError};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+use viewport::ViewportRuntime;
+
+/// The eframe storage key of [`Persisted`].
+const STORAGE_KEY: &str = "sinew-editor";
+
+/// What the editor holds that is neither saved nor persisted.
+struct Runtime {
+    viewport: ViewportRuntime,
+    dialogs: FileDialogs,
+    /// Where the Shift+A popup is open.
+    add_popup: Option<egui::Pos2>,
+    /// An action that waits for the person to confirm discarding unsaved changes.
+    confirm: Option<Action>,
+    /// The title last sent to the window.
+    title: String,
+    /// Set once closing was confirmed (or nothing was unsaved).
+    allow_close: bool,
+}
+
+/// The editor app.
+pub struct SinewApp {
+    project: Project,
+    history: History,
+    state: EditorState,
+    runtime: Runtime,
+}
+
+impl SinewApp {
+    /// The editor on `project`, with the persisted panels and recent files from eframe's storage.
+    pub fn new(cc: &eframe::CreationContext<'_>, project: Project) -> Self {
+        let persisted = cc
+            .storage
+            .and_then(|s| eframe::get_value(s, STORAGE_KEY))
+            .unwrap_or_default();
+        Self::with_persisted(&cc.egui_ctx, project, persisted)
+    }
+
+    /// The editor on `project` with the given persisted state.
+    pub fn with_persisted(ctx: &egui::Context, project: Project, persisted: Persisted) -> Self {
+        let repaint = ctx.clone();
+        let state = EditorState::for_scene(&project.scene, persisted);
+        Self {
+            history: History::new(&project.scene),
+            state,
+            runtime: Runtime {
+                viewport: ViewportRuntime::new(move || repaint.request_repaint()),
+                dialogs: FileDialogs::default(),
+                add_popup: None,
+                confirm: None,
+                title: String::new(),
+                allow_close: false,
+            },
+            project,
+        }
+    }
+
+    /// The project being edited.
+    pub fn project(&self) -> &Project {
+        &self.project
+    }
+
+    /// The editor state (selection, camera, panels).
+    pub fn state(&self) -> &EditorState {
+        &self.state
+    }
+
+    /// The undo history.
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+
+    /// Opens the scene file at `path`, replacing the project (no confirmation: callers ask).
+    pub fn open(&mut self, path: &Path) -> Result<(), SceneError> {
+        let project = Project::open(path)?;
+        self.replace_project(project);
+        self.state.remember(path.to_owned());
+        Ok(())
+    }
+
+    /// Saves the project to `path` atomically and makes it the project's file.
+    pub fn save_as(&mut self, path: &Path) -> Result<(), SceneError> {
+        // Whatever the frame changed so far is one step before the save.
+        self.history.settle(&self.project.scene);
+        self.project.save_as(path)?;
+        self.state.remember(path.to_owned());
+        Ok(())
+    }
+
+    /// Blocks until the viewport's full-resolution image of the current scene and view has
+    /// arrived from the render worker, or `timeout` passed; returns whether it arrived. For tests
+    /// and benches: the UI itself never waits for a render. The image is shown from the next
+    /// frame on.
+    pub fn wait_for_full_render(&mut self, timeout: Duration) -> bool {
+        self.runtime.viewport.wait_for_full(timeout)
+    }
+
+    fn replace_project(&mut self, project: Project) {
+        self.history = History::new(&project.scene);
+        self.state = EditorState::for_scene(&project.scene, self.state.persisted.clone());
+        self.project = project;
+    }
+
+    /// The confirmation asked before unsaved changes are thrown away.
+    fn confirm_ui(&mut self, ctx: &egui::Context) -> Option<Action> {
+        let pending = self.runtime.confirm.clone()?;
+        let mut decided = None;
+        egui::Modal::new(egui::Id::unique("sinew discard changes")).show(ctx, |ui| {
+            ui.heading("Discard unsaved changes?");
+            ui.label(format!(
+                "{} has changes that are not saved.",
+                self.project.file_name()
+            ));
+            ui.horizontal(|ui| {
+                if ui.button("Discard changes").clicked() {
+                    decided = Some(true);
+                }
+                if ui.button("Cancel").clicked() {
+                    decided = Some(false);
+                }
+            });
+        });
+        match decided {
+            Some(discard) => {
+                self.runtime.confirm = None;
+                discard.then_some(pending)
+            }
+            None => None,
+        }
+    }
+}
+
+impl eframe::App for SinewApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        let mut actions: Vec<Action> = Vec::new();
+        actions.extend(self.runtime.dialogs.poll());
+        self.runtime.viewport.poll(&ctx);
+        let closing = ctx.input(|i| i.viewport().close_requested());
+        if closing && !self.runtime.allow_close && self.project.is_dirty() {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.runtime.confirm = Some(Action::Quit);
+        }
+        if self.runtime.confirm.is_none() {
+            actions.extend(shortcuts::shortcuts(&ctx, &self.state));
+        }
+
+        egui::Panel::top("menu bar").show(ui, |ui| {
+            actions.extend(menu_bar::menu_bar_ui(
+                ui,
+                &self.project,
+                &self.history,
+                &mut self.state,
+            ));
+        });
+        egui::Panel::bottom("status bar").show(ui, |ui| {
+            status_bar::status_bar_ui(ui, &self.runtime.viewport, &self.state);
+        });
+        if self.state.persisted.panels.outliner {
+            egui::Panel::left("outliner")
+                .resizable(true)
+                .default_size(250.0)
+                .show(ui, |ui| {
+                    actions.extend(outliner::outliner_ui(
+                        ui,
+                        &mut self.project.scene,
+                        &mut self.state,
+                    ));
+                });
+        }
+        if self.state.persisted.panels.properties {
+            egui::Panel::right("properties")
+                .resizable(true)
+                .default_size(280.0)
+                .show(ui, |ui| {
+                    properties::properties_ui(ui, &mut self.project.scene, &mut self.state);
+                });
+        }
+        egui::CentralPanel::no_frame().show(ui, |ui| {
+            viewport::viewport_ui(ui, &mut self.runtime.viewport, &mut self.state);
+        });
+        actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
+        let confirmed = self.confirm_ui(&ctx);
+
+        for action in actions {
+            self.apply(&ctx, action);
+        }
+        if let Some(action) = confirmed {
+            self.apply_confirmed(&ctx, action);
+        }
+        // A change made while a pointer button is held (a slider, a colour drag) settles into
+        // one undo step when the button is released.
+        let interacting = ctx.input(|i| i.pointer.any_down()) || ctx.dragged_id().is_some();
+        if !interacting {
+            self.history.settle(&self.project.scene);
+        }
+        self.runtime
+            .viewport
+            .request(&self.project.scene, &self.state);
+        let title = self.project.title();
+        if title != self.runtime.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.runtime.title = title;
+        }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, STORAGE_KEY, &self.state.persisted);
+    }
+}
+
+/// Opens the editor window on the scene file at `path`, or on the embedded default scene.
+pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
+    let project = match &path {
+        Some(path) => Project::open(path)?,
+        None => Project::new(Scene::default_scene()),
+    };
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 800.0])
+            .with_title(project.title()),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "sinew",
+        options,
+        Box::new(move |cc| {
+            let mut app = SinewApp::new(cc, project);
+            if let Some(path) = path {
+                app.state.remember(path);
+            }
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("could not open the editor window: {e}"))
+}

@@ -1,0 +1,454 @@
+//! The viewport's CPU renderer on its own thread.
+//!
+//! The UI thread [`submits`](RenderWorker::submit) a request (a scene snapshot and a view) and
+//! never waits: the worker compiles the scene when it changed, keeps its [`HullStages`] across
+//! requests, traces a coarse image first and then refines to full resolution, sending each image
+//! back as a [`WorkerEvent`]. Every new request cancels the one in flight through its
+//! [`CancelToken`], and the worker skips straight to the newest request waiting.
+
+use sinew_core::camera::Camera;
+use sinew_core::deform::{Deformer, SharedWeights};
+use sinew_core::live::{
+    CompiledScene, CpuTracer, HullStages, Quality, TraceError, Tracer, Viewport,
+};
+use sinew_core::rig::{default_cache_dir, scene_weights};
+use sinew_core::scene::Scene;
+use sinew_core::trace::method::{CurveOptions, Method};
+use sinew_core::trace::nlst::NlstSettings;
+use sinew_core::trace::{CancelToken, RenderControl};
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Pixels of the view per traced pixel in the first, coarse image after a change.
+pub const COARSE_DOWNSCALE: u32 = 8;
+/// Views with more pixels than this get an intermediate image at half resolution.
+const INTERMEDIATE_ABOVE_PIXELS: u32 = 400_000;
+
+/// What the viewport wants drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderRequest {
+    /// The scene to draw (hidden brushes already left out); `None` draws the background only.
+    pub scene: Option<Arc<Scene>>,
+    /// Where the view looks from.
+    pub camera: Camera,
+    /// Size of the view in physical pixels.
+    pub width: u32,
+    /// Height of the view in physical pixels.
+    pub height: u32,
+}
+
+/// One finished image of a request.
+#[derive(Debug, Clone)]
+pub struct RenderedFrame {
+    /// The request it answers.
+    pub request: u64,
+    /// The image, `downscale` times smaller than the view along each axis.
+    pub image: eframe::egui::ColorImage,
+    /// Pixels of the view per traced pixel (1: full resolution).
+    pub downscale: u32,
+    /// Wall time of the trace (compiling and hull building included).
+    pub elapsed: Duration,
+    /// Mean S evaluations per traced pixel.
+    pub evals_per_pixel: f64,
+    /// The method that drew it (`undeformed`, `nlst`).
+    pub method: &'static str,
+}
+
+/// What the worker sends back.
+#[derive(Debug, Clone)]
+pub enum WorkerEvent {
+    /// An image of a request: coarse first, then finer ones.
+    Frame(RenderedFrame),
+    /// A request could not be drawn; the message says why.
+    Failed {
+        /// The request.
+        request: u64,
+        /// What went wrong, for the status bar.
+        message: String,
+    },
+}
+
+/// The render thread and the channels to it.
+pub struct RenderWorker {
+    jobs: Option<Sender<Job>>,
+    events: Receiver<WorkerEvent>,
+    latest: u64,
+    in_flight: Option<CancelToken>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl std::fmt::Debug for RenderWorker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RenderWorker")
+            .field("latest", &self.latest)
+            .finish_non_exhaustive()
+    }
+}
+
+struct Job {
+    id: u64,
+    request: RenderRequest,
+    cancel: CancelToken,
+}
+
+impl RenderWorker {
+    /// Starts the render thread; `repaint` is called (from that thread) after each image is
+    /// sent, so the UI wakes up to show it.
+    pub fn spawn(repaint: impl Fn() + Send + 'static) -> Self {
+        let (jobs, job_rx) = channel::<Job>();
+        let (event_tx, events) = channel();
+        let thread = std::thread::Builder::new()
+            .name("sinew viewport render".into())
+            .spawn(move || worker_loop(&job_rx, &event_tx, &repaint))
+            .expect("the OS can start a thread");
+        Self {
+            jobs: Some(jobs),
+            events,
+            latest: 0,
+            in_flight: None,
+            thread: Some(thread),
+        }
+    }
+
+    /// Asks for `request` to be drawn, cancelling the request before it; returns its id.
+    pub fn submit(&mut self, request: RenderRequest) -> u64 {
+        if let Some(token) = self.in_flight.take() {
+            token.cancel();
+        }
+        self.latest += 1;
+        let cancel = CancelToken::new();
+        self.in_flight = Some(cancel.clone());
+        if let Some(jobs) = &self.jobs {
+            // A send fails only when the thread ended (it panicked); the viewport then keeps
+            // its last image and the status bar says the renderer stopped.
+            let _ = jobs.send(Job {
+                id: self.latest,
+                request,
+                cancel,
+            });
+        }
+        self.latest
+    }
+
+    /// The id of the newest request.
+    pub fn latest(&self) -> u64 {
+        self.latest
+    }
+
+    /// Whether the render thread is still running.
+    pub fn is_running(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+
+    /// The next event, if one is waiting.
+    pub fn try_recv(&self) -> Option<WorkerEvent> {
+        self.events.try_recv().ok()
+    }
+
+    /// The next event, waiting at most `timeout` (for tests and benches, never the UI thread).
+    pub fn recv_timeout(&self, timeout: Duration) -> Option<WorkerEvent> {
+        self.events.recv_timeout(timeout).ok()
+    }
+}
+
+impl Drop for RenderWorker {
+    fn drop(&mut self) {
+        if let Some(token) = self.in_flight.take() {
+            token.cancel();
+        }
+        // Closing the job channel ends the loop once the cancelled trace returns.
+        self.jobs = None;
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+/// The scene as compiled for the current requests, with what it was compiled from.
+struct Compiled {
+    scene: Arc<Scene>,
+    method: Method,
+    compiled: CompiledScene,
+}
+
+fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn Fn()) {
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let mut hull_resolution = None;
+    let mut current: Option<Compiled> = None;
+    while let Ok(mut job) = jobs.recv() {
+        // Only the newest request matters.
+        while let Ok(newer) = jobs.try_recv() {
+            job = newer;
+        }
+        if job.cancel.is_cancelled() {
+            continue;
+        }
+        let start = Instant::now();
+        let Some(scene) = job.request.scene.clone() else {
+            let frame = background_frame(&job);
+            if events.send(WorkerEvent::Frame(frame)).is_err() {
+                return;
+            }
+            repaint();
+            continue;
+        };
+        let stale = current
+            .as_ref()
+            .is_none_or(|c| !Arc::ptr_eq(&c.scene, &scene) && *c.scene != *scene);
+        if stale {
+            if scene.render.hull_resolution != hull_resolution {
+                hull_resolution = scene.render.hull_resolution;
+                hulls = HullStages::new(CurveOptions::for_scene(&scene));
+            }
+            match compile(&mut current, &scene) {
+                Ok(()) => {}
+                Err(message) => {
+                    current = None;
+                    if events
+                        .send(WorkerEvent::Failed {
+                            request: job.id,
+                            message,
+                        })
+                        .is_err()
+                    {
+                        return;
+                    }
+                    repaint();
+                    continue;
+                }
+            }
+        }
+        let Some(c) = &current else { continue };
+        for downscale in levels(job.request.width, job.request.height) {
+            if job.cancel.is_cancelled() {
+                break;
+            }
+            let view = Viewport {
+                camera: job.request.camera,
+                width: job.request.width,
+                height: job.request.height,
+                method: c.method,
+                quality: Quality::preview(downscale),
+            };
+            // A preview may keep an undeformed hull that provably still encloses the edited
+            // shape; the full-resolution frame equals a fresh render bit for bit.
+            hulls.set_reuse_enclosing(downscale > 1);
+            let control = RenderControl::silent().cancelled_by(&job.cancel);
+            let event = match CpuTracer.trace(&c.compiled, &mut hulls, &view, &control) {
+                Ok(result) => {
+                    let r = &result.render;
+                    let pixels = (r.width as usize * r.height as usize).max(1);
+                    let evals: u64 = r.evals.iter().map(|&e| u64::from(e)).sum();
+                    WorkerEvent::Frame(RenderedFrame {
+                        request: job.id,
+                        image: eframe::egui::ColorImage::from_rgb(
+                            [r.width as usize, r.height as usize],
+                            &r.to_srgb8(),
+                        ),
+                        downscale,
+                        elapsed: start.elapsed(),
+                        evals_per_pixel: evals as f64 / pixels as f64,
+                        method: c.method.name(),
+                    })
+                }
+                Err(TraceError::Cancelled) => break,
+                Err(e) => WorkerEvent::Failed {
+                    request: job.id,
+                    message: e.to_string(),
+                },
+            };
+            let failed = matches!(event, WorkerEvent::Failed { .. });
+            if events.send(event).is_err() {
+                return;
+            }
+            repaint();
+            if failed {
+                break;
+            }
+        }
+    }
+}
+
+/// The downscales a request is drawn at, coarse first, ending at full resolution.
+pub fn levels(width: u32, height: u32) -> Vec<u32> {
+    let mut levels = Vec::with_capacity(3);
+    if width.max(height) >= 2 * COARSE_DOWNSCALE {
+        levels.push(COARSE_DOWNSCALE);
+    }
+    if width.saturating_mul(height) > INTERMEDIATE_ABOVE_PIXELS {
+        levels.push(2);
+    }
+    levels.push(1);
+    levels
+}
+
+/// Whether the scene's deformers leave every point in place (none, or skins at rest), so the
+/// plain sphere tracer draws it exactly and no skin weights are needed.
+fn moves_nothing(scene: &Scene) -> bool {
+    scene.deformers.iter().all(|d| match d {
+        Deformer::Skin(skin) => skin.is_at_rest(),
+        _ => false,
+    })
+}
+
+/// What the viewport draws of `scene`: with `undeformed` when nothing is deformed (the
+/// deformers dropped, so skins need no weights), else with `nlst` and the skins' weights, from
+/// the cache or computed here on the worker.
+fn prepare(scene: &Scene) -> Result<(Method, Scene, Vec<SharedWeights>), String> {
+    if moves_nothing(scene) {
+        let mut plain = scene.clone();
+        plain.deformers.clear();
+        return Ok((Method::Undeformed, plain, Vec::new()));
+    }
+    let weights = scene_weights(scene, default_cache_dir().as_deref(), &mut |_| {})
+        .map_err(|e| format!("could not compute the skinning weights: {e}"))?;
+    Ok((
+        Method::Nlst(NlstSettings::default()),
+        scene.clone(),
+        weights,
+    ))
+}
+
+/// Brings `current` to `scene`: a constants-only update of the compiled scene when the method
+/// stays (the instructions are kept when only numbers changed), a fresh compile otherwise.
+fn compile(current: &mut Option<Compiled>, scene: &Arc<Scene>) -> Result<(), String> {
+    let (method, drawn, weights) = prepare(scene)?;
+    match current {
+        Some(c) if c.method == method => {
+            c.compiled
+                .update(&drawn, &weights)
+                .map_err(|e| e.to_string())?;
+            c.scene = scene.clone();
+        }
+        _ => {
+            *current = Some(Compiled {
+                scene: scene.clone(),
+                method,
+                compiled: CompiledScene::new(&drawn, &weights).map_err(|e| e.to_string())?,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A frame of the background colour, for a view with every brush hidden.
+fn background_frame(job: &Job) -> RenderedFrame {
+    // The same horizon colour the tracer paints behind the shape, at 1×1: the viewport
+    // stretches it over the view.
+    let light = sinew_core::scene::Light::default();
+    let c = light.background_horizon;
+    let px = [c.x, c.y, c.z].map(sinew_core::image::linear_to_srgb8);
+    RenderedFrame {
+        request: job.id,
+        image: eframe::egui::ColorImage::from_rgb([1, 1], &px),
+        downscale: job.request.width.max(job.request.height).max(1),
+        elapsed: Duration::ZERO,
+        evals_per_pixel: 0.0,
+        method: "none",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(scene: Scene, size: u32) -> RenderRequest {
+        RenderRequest {
+            camera: scene.camera,
+            scene: Some(Arc::new(scene)),
+            width: size,
+            height: size,
+        }
+    }
+
+    /// Collects the frames of request `id` until its full-resolution image.
+    fn frames_until_full(worker: &RenderWorker, id: u64) -> Vec<RenderedFrame> {
+        let mut frames = Vec::new();
+        while let Some(event) = worker.recv_timeout(Duration::from_secs(60)) {
+            match event {
+                WorkerEvent::Frame(f) if f.request == id => {
+                    let full = f.downscale == 1;
+                    frames.push(f);
+                    if full {
+                        return frames;
+                    }
+                }
+                WorkerEvent::Frame(_) => {}
+                WorkerEvent::Failed { message, .. } => panic!("render failed: {message}"),
+            }
+        }
+        panic!("no full-resolution frame within a minute");
+    }
+
+    #[test]
+    fn a_request_comes_back_coarse_first_then_at_full_resolution() {
+        let mut worker = RenderWorker::spawn(|| {});
+        let id = worker.submit(request(Scene::default_scene(), 64));
+        let frames = frames_until_full(&worker, id);
+        let sizes: Vec<_> = frames.iter().map(|f| (f.downscale, f.image.size)).collect();
+        assert_eq!(sizes, vec![(8, [8, 8]), (1, [64, 64])]);
+        assert!(frames[1].evals_per_pixel > 0.0);
+        assert_eq!(frames[1].method, "undeformed");
+    }
+
+    #[test]
+    fn a_newer_request_supersedes_the_one_in_flight() {
+        let mut worker = RenderWorker::spawn(|| {});
+        // A large first request, replaced at once: its full image never arrives.
+        let first = worker.submit(request(Scene::default_scene(), 512));
+        let mut moved = Scene::default_scene();
+        moved.camera.eye.x += 1.0;
+        let second = worker.submit(request(moved, 48));
+        let frames = frames_until_full(&worker, second);
+        assert_eq!(frames.last().unwrap().image.size, [48, 48]);
+        // Whatever of the first request was traced before the cancel, none of it is full size.
+        while let Some(WorkerEvent::Frame(f)) = worker.recv_timeout(Duration::from_millis(200)) {
+            assert!(
+                !(f.request == first && f.downscale == 1),
+                "the cancelled request finished"
+            );
+        }
+    }
+
+    #[test]
+    fn a_deformed_scene_is_drawn_with_nlst_and_edits_update_it() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/deformed/twisted-bar.ron"
+        );
+        let scene = Scene::load(std::path::Path::new(path)).unwrap();
+        let mut worker = RenderWorker::spawn(|| {});
+        let id = worker.submit(request(scene.clone(), 40));
+        let first = frames_until_full(&worker, id).pop().unwrap();
+        assert_eq!(first.method, "nlst");
+        let mut edited = scene;
+        edited.brushes[0].transform.translation.y += 0.3;
+        let id = worker.submit(request(edited, 40));
+        let second = frames_until_full(&worker, id).pop().unwrap();
+        assert_ne!(first.image.pixels, second.image.pixels, "the edit shows");
+    }
+
+    #[test]
+    fn an_empty_view_draws_the_background() {
+        let mut worker = RenderWorker::spawn(|| {});
+        let id = worker.submit(RenderRequest {
+            scene: None,
+            camera: Camera::default(),
+            width: 32,
+            height: 32,
+        });
+        let Some(WorkerEvent::Frame(f)) = worker.recv_timeout(Duration::from_secs(10)) else {
+            panic!("no frame")
+        };
+        assert_eq!((f.request, f.image.size), (id, [1, 1]));
+    }
+
+    #[test]
+    fn levels_go_coarse_to_full() {
+        assert_eq!(levels(8, 8), vec![1]);
+        assert_eq!(levels(320, 240), vec![8, 1]);
+        assert_eq!(levels(1000, 800), vec![8, 2, 1]);
+    }
+}

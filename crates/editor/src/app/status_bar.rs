@@ -1,0 +1,55 @@
+//! The status bar: backend, frame time, refinement level, S evaluations per pixel, and the
+//! latest notice or renderer error.
+
+use super::editor_state::EditorState;
+use super::viewport::ViewportRuntime;
+use eframe::egui;
+
+/// The backend the viewport draws on, e.g. "CPU, 2 threads".
+pub fn backend_text() -> String {
+    let threads = std::thread::available_parallelism().map_or(1, usize::from);
+    format!(
+        "CPU, {threads} thread{}",
+        if threads == 1 { "" } else { "s" }
+    )
+}
+
+/// Draws the status bar.
+pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &EditorState) {
+    ui.horizontal(|ui| {
+        ui.label(backend_text());
+        ui.separator();
+        match viewport.shown() {
+            Some(shown) => {
+                let level = if shown.downscale == 1 {
+                    "full resolution".to_owned()
+                } else {
+                    format!("preview 1/{}", shown.downscale)
+                };
+                ui.label(format!(
+                    "{} · {level} ({}×{})",
+                    shown.method, shown.size[0], shown.size[1]
+                ));
+                ui.separator();
+                ui.label(format!("frame {:.0} ms", shown.elapsed.as_secs_f64() * 1e3));
+                ui.separator();
+                ui.label(format!("{:.1} S evals/px", shown.evals_per_pixel));
+            }
+            None => {
+                ui.label("waiting for the first image");
+            }
+        }
+        if !viewport.worker_running() {
+            ui.separator();
+            ui.colored_label(ui.visuals().error_fg_color, "the renderer stopped");
+        }
+        if let Some(error) = viewport.error() {
+            ui.separator();
+            ui.colored_label(ui.visuals().error_fg_color, error);
+        }
+        if let Some(notice) = &state.notice {
+            ui.separator();
+            ui.label(notice);
+        }
+    });
+}

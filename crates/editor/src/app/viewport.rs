@@ -1,0 +1,291 @@
+//! The 3D viewport: the render worker's latest image, and Blender's ways of moving the view.
+//!
+//! Middle drag orbits, Shift+middle drag pans, Ctrl+middle drag and the wheel zoom; Alt+left drag
+//! stands in for the middle button on a trackpad (with Shift to pan).
+
+use super::brush_path::visible_scene;
+use super::editor_state::EditorState;
+use super::render_worker::{RenderRequest, RenderWorker, RenderedFrame, WorkerEvent};
+use eframe::egui;
+use sinew_core::camera::Camera;
+use sinew_core::scene::Scene;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Wheel points per zoom notch.
+const POINTS_PER_NOTCH: f32 = 50.0;
+
+/// What the shown image is.
+#[derive(Debug, Clone)]
+pub struct ShownFrame {
+    /// The request it answers.
+    pub request: u64,
+    /// Pixels of the view per traced pixel (1: full resolution).
+    pub downscale: u32,
+    /// Size of the traced image.
+    pub size: [usize; 2],
+    /// How long it took.
+    pub elapsed: Duration,
+    /// Mean S evaluations per traced pixel.
+    pub evals_per_pixel: f64,
+    /// The method that drew it.
+    pub method: &'static str,
+}
+
+/// The viewport's runtime resources: the worker, the texture and what was asked of them.
+pub struct ViewportRuntime {
+    worker: RenderWorker,
+    texture: Option<egui::TextureHandle>,
+    /// A received image not yet uploaded.
+    next_image: Option<egui::ColorImage>,
+    shown: Option<ShownFrame>,
+    error: Option<String>,
+    sent: Option<RenderRequest>,
+    size_px: [u32; 2],
+}
+
+impl ViewportRuntime {
+    /// Starts the render worker; `repaint` wakes the UI when an image arrives.
+    pub fn new(repaint: impl Fn() + Send + 'static) -> Self {
+        Self {
+            worker: RenderWorker::spawn(repaint),
+            texture: None,
+            next_image: None,
+            shown: None,
+            error: None,
+            sent: None,
+            size_px: [0, 0],
+        }
+    }
+
+    /// The image shown now.
+    pub fn shown(&self) -> Option<&ShownFrame> {
+        self.shown.as_ref()
+    }
+
+    /// Why the latest request drew nothing, if it failed.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// Whether the shown image is the full-resolution one of the newest request.
+    pub fn is_refined(&self) -> bool {
+        self.shown
+            .as_ref()
+            .is_some_and(|s| s.request == self.worker.latest() && s.downscale == 1)
+    }
+
+    /// Whether the worker thread is alive.
+    pub fn worker_running(&self) -> bool {
+        self.worker.is_running()
+    }
+
+    /// Takes the worker's events and uploads the newest image as the texture.
+    pub fn poll(&mut self, ctx: &egui::Context) {
+        while let Some(event) = self.worker.try_recv() {
+            self.accept(event);
+        }
+        if let Some(image) = self.next_image.take() {
+            match &mut self.texture {
+                Some(texture) => texture.set(image, egui::TextureOptions::LINEAR),
+                None => {
+                    self.texture =
+                        Some(ctx.load_texture("viewport", image, egui::TextureOptions::LINEAR));
+                }
+            }
+        }
+    }
+
+    fn accept(&mut self, event: WorkerEvent) {
+        match event {
+            WorkerEvent::Frame(frame) => {
+                let newer = self.shown.as_ref().is_none_or(|s| {
+                    frame.request > s.request
+                        || (frame.request == s.request && frame.downscale <= s.downscale)
+                });
+                if newer {
+                    if frame.request == self.worker.latest() {
+                        self.error = None;
+                    }
+                    self.show(frame);
+                }
+            }
+            WorkerEvent::Failed { request, message } => {
+                if request == self.worker.latest() {
+                    self.error = Some(message);
+                }
+            }
+        }
+    }
+
+    fn show(&mut self, frame: RenderedFrame) {
+        self.shown = Some(ShownFrame {
+            request: frame.request,
+            downscale: frame.downscale,
+            size: frame.image.size,
+            elapsed: frame.elapsed,
+            evals_per_pixel: frame.evals_per_pixel,
+            method: frame.method,
+        });
+        self.next_image = Some(frame.image);
+    }
+
+    /// Sends the worker a request when the drawn scene, the camera or the view's size changed
+    /// since the last one.
+    pub fn request(&mut self, scene: &Scene, state: &EditorState) {
+        let [width, height] = self.size_px;
+        if width == 0 || height == 0 {
+            return;
+        }
+        let camera = fit_width(state.camera.camera(), width, height);
+        let unchanged = self.sent.as_ref().is_some_and(|s| {
+            s.camera == camera && s.width == width && s.height == height && {
+                let drawn = visible_scene(scene, &state.hidden);
+                s.scene.as_deref() == drawn.as_ref()
+            }
+        });
+        if unchanged {
+            return;
+        }
+        let request = RenderRequest {
+            scene: visible_scene(scene, &state.hidden).map(Arc::new),
+            camera,
+            width,
+            height,
+        };
+        self.sent = Some(request.clone());
+        self.worker.submit(request);
+    }
+
+    /// Blocks until the newest request's full-resolution image arrived or `timeout` passed.
+    pub fn wait_for_full(&mut self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        while !self.is_refined() {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            match self.worker.recv_timeout(left) {
+                Some(event) => self.accept(event),
+                None => return self.is_refined(),
+            }
+            if self.error.is_some() {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// `camera` with its vertical field of view widened for a view taller than wide, so the view
+/// always spans at least `fov_y` both ways (a scene framed for a square image stays in view in
+/// a tall viewport, as Blender's automatic sensor fit does).
+pub fn fit_width(mut camera: Camera, width: u32, height: u32) -> Camera {
+    let aspect = width as f32 / height.max(1) as f32;
+    if aspect < 1.0 {
+        let half = (camera.fov_y.to_radians() * 0.5).tan() / aspect;
+        camera.fov_y = (2.0 * half.atan()).to_degrees().min(170.0);
+    }
+    camera
+}
+
+/// Draws the viewport and moves the camera by the pointer.
+pub fn viewport_ui(ui: &mut egui::Ui, runtime: &mut ViewportRuntime, state: &mut EditorState) {
+    let (rect, response) =
+        ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+    let ppp = ui.ctx().pixels_per_point();
+    runtime.size_px = [
+        (rect.width() * ppp).round().max(0.0) as u32,
+        (rect.height() * ppp).round().max(0.0) as u32,
+    ];
+    navigate(ui, &response, rect, state);
+
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
+    if let Some(texture) = &runtime.texture {
+        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        painter.image(texture.id(), rect, uv, egui::Color32::WHITE);
+    }
+    let caption = match (runtime.error(), runtime.shown()) {
+        (Some(error), _) => format!("cannot draw: {error}"),
+        (None, None) => "rendering…".to_owned(),
+        (None, Some(s)) if s.downscale == 1 => s.method.to_owned(),
+        (None, Some(s)) => format!("{} · refining (1/{})", s.method, s.downscale),
+    };
+    painter.text(
+        rect.left_top() + egui::vec2(8.0, 6.0),
+        egui::Align2::LEFT_TOP,
+        caption,
+        egui::FontId::proportional(13.0),
+        egui::Color32::from_gray(230),
+    );
+    axes_ui(&painter, rect, &state.camera.camera());
+}
+
+/// Orbit, pan and zoom from this frame's pointer input over the viewport.
+fn navigate(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, state: &mut EditorState) {
+    let modifiers = ui.input(|i| i.modifiers);
+    let middle = response.dragged_by(egui::PointerButton::Middle);
+    let alt_left = modifiers.alt && response.dragged_by(egui::PointerButton::Primary);
+    if middle || alt_left {
+        let d = response.drag_delta();
+        if modifiers.shift {
+            state.camera.pan(d.x, d.y, rect.height());
+        } else if modifiers.command && middle {
+            state.camera.zoom(-d.y / 20.0);
+        } else {
+            state.camera.orbit(d.x, d.y);
+        }
+    }
+    if response.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            state.camera.zoom(scroll / POINTS_PER_NOTCH);
+        }
+    }
+}
+
+/// The world axes in the bottom-left corner, seen from the camera: X red, Y green, Z blue.
+fn axes_ui(painter: &egui::Painter, rect: egui::Rect, camera: &Camera) {
+    let forward = (camera.target - camera.eye).normalize();
+    let right = forward.cross(camera.up).normalize();
+    let up = right.cross(forward);
+    let centre = rect.left_bottom() + egui::vec2(36.0, -36.0);
+    let axes = [
+        (glam::Vec3::X, "X", egui::Color32::from_rgb(230, 80, 80)),
+        (glam::Vec3::Y, "Y", egui::Color32::from_rgb(110, 200, 80)),
+        (glam::Vec3::Z, "Z", egui::Color32::from_rgb(80, 140, 240)),
+    ];
+    for (axis, name, color) in axes {
+        let tip = centre + egui::vec2(axis.dot(right), -axis.dot(up)) * 24.0;
+        painter.line_segment([centre, tip], egui::Stroke::new(2.0, color));
+        painter.text(
+            tip,
+            egui::Align2::CENTER_CENTER,
+            name,
+            egui::FontId::proportional(11.0),
+            color,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tall_view_keeps_the_field_of_view_across_its_width() {
+        let camera = Camera {
+            fov_y: 40.0,
+            ..Camera::default()
+        };
+        assert_eq!(
+            fit_width(camera, 400, 300),
+            camera,
+            "a wide view is left alone"
+        );
+        let tall = fit_width(camera, 300, 600);
+        let across = 2.0 * ((tall.fov_y.to_radians() * 0.5).tan() * 0.5).atan();
+        assert!((across.to_degrees() - 40.0).abs() < 1e-3, "{}", tall.fov_y);
+    }
+}
