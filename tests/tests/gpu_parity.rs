@@ -9,6 +9,7 @@
 //! These tests need an adapter and FAIL without one (the error says what to install); they never
 //! skip. `scripts/test` installs Mesa's software Vulkan.
 
+use sinew_core::deform::SharedWeights;
 use sinew_core::image::metrics::accuracy_against;
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method, render_scene};
@@ -66,13 +67,27 @@ struct Parity {
 }
 
 fn parity(renderer: &GpuRenderer<'_>, name: &str, method: Method) -> Parity {
-    let scene = load(name);
-    let weights = sinew_eval::weights_for(name);
+    parity_of(
+        renderer,
+        name,
+        &load(name),
+        &sinew_eval::weights_for(name),
+        method,
+    )
+}
+
+fn parity_of(
+    renderer: &GpuRenderer<'_>,
+    name: &str,
+    scene: &Scene,
+    weights: &[SharedWeights],
+    method: Method,
+) -> Parity {
     let curve = CurveOptions::default();
-    let cpu = render_scene(&scene, method, &curve, &weights, &|_| {})
+    let cpu = render_scene(scene, method, &curve, weights, &|_| {})
         .unwrap_or_else(|e| panic!("{name} on the CPU: {e}"));
     let gpu = renderer
-        .render(&scene, method, &curve, &weights)
+        .render(scene, method, &curve, weights)
         .unwrap_or_else(|e| panic!("{name} on the GPU: {e}"));
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
     let score = accuracy_against(diagonal, &gpu.render, &cpu.render);
@@ -101,7 +116,11 @@ const PSNR_DB: f64 = 60.0;
 
 fn assert_parity(name: &str, method: Method, min_psnr_db: f64) {
     let (_gpu, renderer) = shared_renderer();
-    let p = parity(renderer, name, method);
+    check_parity(name, parity(renderer, name, method), min_psnr_db);
+}
+
+/// The parity bars of the module docs, and a colour bar.
+fn check_parity(name: &str, p: Parity, min_psnr_db: f64) {
     assert!(
         p.mismatch <= 0.002,
         "{name}: hit/miss differs on {:.3} %",
@@ -158,6 +177,30 @@ fn skinned_arm_matches_the_cpu() {
     // The GPU follows shadow rays along their curve everywhere while the CPU skips the gaps
     // between hull intervals (docs/gpu.md), so a few shadow edges differ: measured 42 dB.
     assert_parity("arm-skin", nlst(), 38.0);
+}
+
+/// The default creature's 24-joint skin (DQS) posed at walk frame 6, where grid nodes hold more
+/// than four weights before pruning: when the CPU skinned with every joint's weight and the GPU
+/// with each node's four largest, the depth p99 was 0.10 % of the diagonal (mismatch 0.08 %,
+/// 32 dB); with both sampling the one pruned grid, 3.5e-6 of it (0.006 %, 43 dB).
+#[test]
+fn walking_creature_matches_the_cpu() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenes/creature.ron");
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.render.width = SIZE;
+    scene.render.height = SIZE;
+    scene.render.hit_threshold = 0.005;
+    scene.render.max_iterations = 1024;
+    let time = scene.render.frame_time(6);
+    sinew_core::rig::pose_scene(&mut scene, Some("walk"), time).unwrap();
+    let cache = sinew_core::rig::default_cache_dir();
+    let weights = sinew_core::rig::scene_weights(&scene, cache.as_deref(), &mut |_| {})
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (_gpu, renderer) = shared_renderer();
+    let p = parity_of(renderer, "walking creature", &scene, &weights, nlst());
+    // Shadow rays cross the space between the legs, where the two sides take different paths
+    // (as on the skinned arm, docs/gpu.md): measured 43 dB.
+    check_parity("walking creature", p, 38.0);
 }
 
 #[test]

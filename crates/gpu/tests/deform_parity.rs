@@ -25,7 +25,7 @@ use glam::Quat;
 use glam::{Mat3, Vec3};
 use sinew_core::deform::{
     Bend, Deform, Deformer, DeformerStack, Falloff, Ffd, GridWeights, Joint, Kelvinlet,
-    KelvinletBrush, Normalization, Pose, SharedWeights, Skin, SkinMode, Top4Weights, Twist,
+    KelvinletBrush, Normalization, Pose, SharedWeights, Skin, SkinMode, Twist,
 };
 use sinew_gpu::{GpuContext, GpuDeformStack, GpuDeformer};
 use std::sync::Arc;
@@ -389,9 +389,9 @@ fn random_stacks_of_four_match_the_cpu() {
     check("stack", &cases);
 }
 
-/// A chain of six joints up y, bent at every joint, over a grid of six overlapping weights per
-/// node (so the top-four reduction drops some): the CPU samples it as `Top4Weights`, the form the
-/// GPU uploads.
+/// A chain of six joints up y, bent at every joint, over six overlapping weights per node (so
+/// the grid prunes each node to its four largest and points between nodes mix more than four):
+/// the CPU and the GPU sample the same pruned grid.
 fn skin_case(mode: SkinMode) -> Case {
     let joints: Vec<Joint> = (0..6u32)
         .map(|i| {
@@ -441,7 +441,7 @@ fn skin_case(mode: SkinMode) -> Case {
     Case {
         name: format!("skin {mode:?}"),
         deformers: vec![Deformer::Skin(skin)],
-        weights: vec![Arc::new(Top4Weights::new(grid))],
+        weights: vec![Arc::new(grid)],
         lo: Vec3::splat(-1.9),
         hi: Vec3::splat(1.9),
     }

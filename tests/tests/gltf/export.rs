@@ -458,3 +458,149 @@ fn several_root_joints_share_one_skeleton_node() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// One JOINTS_n/WEIGHTS_n pair of a file, per vertex.
+type InfluenceSet = (Vec<[u16; 4]>, Vec<[f32; 4]>);
+
+/// The first `sets` JOINTS_n/WEIGHTS_n pairs of the file's one primitive.
+fn influence_sets(reference: &Reference, sets: usize) -> Vec<InfluenceSet> {
+    let primitive = reference.doc.meshes().next().unwrap().primitives().next();
+    let reader = primitive.as_ref().unwrap().reader(reference.data());
+    (0..sets as u32)
+        .map(|set| {
+            let joints = reader.read_joints(set).expect("JOINTS_n").into_u16();
+            let weights = reader.read_weights(set).expect("WEIGHTS_n").into_f32();
+            (joints.collect(), weights.collect())
+        })
+        .collect()
+}
+
+/// Skins `rest` the glTF way, Σ wⱼ · global(jointⱼ) · IBMⱼ · v, over the first `sets` JOINTS_n /
+/// WEIGHTS_n sets of the file (weights renormalised over those sets, as a client that reads
+/// fewer sets than the file holds does).
+fn gltf_skinned(reference: &Reference, rest: &[Vec3], sets: usize) -> Vec<Vec3> {
+    let file_skin = reference.doc.skins().next().unwrap();
+    let globals = node_globals(&reference.doc);
+    let ibms = file_skin
+        .reader(reference.data())
+        .read_inverse_bind_matrices()
+        .unwrap()
+        .map(|m| Mat4::from_cols_array_2d(&m));
+    let matrices: Vec<Mat4> = file_skin
+        .joints()
+        .zip(ibms)
+        .map(|(n, ibm)| globals[n.index()] * ibm)
+        .collect();
+    let read = influence_sets(reference, sets);
+    rest.iter()
+        .enumerate()
+        .map(|(v, p)| {
+            let (mut sum, mut total) = (Vec3::ZERO, 0.0);
+            for (joints, weights) in &read {
+                for k in 0..4 {
+                    let w = weights[v][k];
+                    sum += matrices[usize::from(joints[v][k])].transform_point3(*p) * w;
+                    total += w;
+                }
+            }
+            sum / total
+        })
+        .collect()
+}
+
+fn farthest(a: &[Vec3], b: &[Vec3]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x.distance(*y))
+        .fold(0.0, f32::max)
+}
+
+/// The 24-joint creature at walk frame 6: a point between weight-grid nodes mixes the four joints
+/// of each of its eight corners, so a vertex can need more than four influences. The export
+/// writes them all (JOINTS_0/WEIGHTS_0 the largest four, further sets the rest), and skinning its
+/// rest surface the glTF way lands on the posed export.
+#[test]
+fn the_creatures_skinned_export_lands_on_its_posed_export() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenes/creature.ron");
+    let mut scene = Scene::load(&path).unwrap();
+    let Deformer::Skin(skin) = &mut scene.deformers[0] else {
+        panic!("the creature has a skin")
+    };
+    // glTF skinning is linear blend skinning; the creature's own mode (DQS) is compared below.
+    let authored = std::mem::replace(&mut skin.mode, sinew_core::deform::SkinMode::Lbs);
+    let time = scene.render.frame_time(6);
+    sinew_core::rig::pose_scene(&mut scene, Some("walk"), time).unwrap();
+    let weights = weights(&scene);
+    let export = |scene: &Scene, skinned: bool| {
+        let options = ExportOptions {
+            resolution: 48,
+            skinned,
+            ..ExportOptions::default()
+        };
+        export_scene(scene, &weights, &options).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let skinned = export(&scene, true);
+    let reference = Reference::glb(&skinned.bytes);
+    let (rest, _, _, _) = attributes(&reference);
+    let sets = skinned.influence_sets;
+    let posed = export(&scene, false);
+    let (posed_positions, _, _, _) = attributes(&Reference::glb(&posed.bytes));
+    let extent = (posed.max - posed.min).max_element();
+    // The file's sets: weights non-negative, summing to 1 over all sets, no joint twice.
+    let primitive = reference.doc.meshes().next().unwrap().primitives().next();
+    let next = gltf::Semantic::Joints(sets as u32);
+    assert!(primitive.unwrap().get(&next).is_none(), "{sets} sets said");
+    let all = influence_sets(&reference, sets);
+    let mut most = 0;
+    for v in 0..rest.len() {
+        let mut used: Vec<u16> = Vec::new();
+        let mut sum = 0.0;
+        for (joints, weights) in &all {
+            for k in 0..4 {
+                assert!(weights[v][k] >= 0.0);
+                if weights[v][k] > 0.0 {
+                    assert!(
+                        !used.contains(&joints[v][k]),
+                        "vertex {v} names a joint twice"
+                    );
+                    used.push(joints[v][k]);
+                }
+                sum += weights[v][k];
+            }
+        }
+        assert!((sum - 1.0).abs() < 1e-5, "vertex {v}: weights sum to {sum}");
+        most = most.max(used.len());
+    }
+    let full = farthest(&gltf_skinned(&reference, &rest, sets), &posed_positions);
+    let first = farthest(&gltf_skinned(&reference, &rest, 1), &posed_positions);
+    eprintln!(
+        "creature, walk frame 6, LBS, resolution 48: {} vertices, {sets} influence sets \
+         (at most {most} joints at a vertex); \
+         glTF skinning misses the posed export by {full:.2e} with every set, {first:.2e} \
+         ({:.2} % of the extent {extent:.2}) with JOINTS_0 alone",
+        rest.len(),
+        100.0 * first / extent
+    );
+    assert!(
+        sets >= 2,
+        "no vertex of the creature has more than four joints"
+    );
+    // Every weight the skin blends is in the file, so the two differ by f32 rounding only: a
+    // few ulps of coordinates ≤ 3 through two matrix products and a sum over ≤ 32 joints.
+    assert!(
+        full < 1e-4,
+        "glTF skinning of the creature's rest surface misses its posed export by {full}"
+    );
+    // The creature's own DQS pose is not what glTF's linear blend skinning draws: the figure
+    // for docs/gltf.md.
+    let mut dqs = scene.clone();
+    if let Deformer::Skin(skin) = &mut dqs.deformers[0] {
+        skin.mode = authored;
+    }
+    let (dqs_positions, _, _, _) = attributes(&Reference::glb(&export(&dqs, false).bytes));
+    let gap = farthest(&gltf_skinned(&reference, &rest, sets), &dqs_positions);
+    eprintln!(
+        "the creature's DQS posed export is {gap:.2e} ({:.2} % of the extent) from the LBS file",
+        100.0 * gap / extent
+    );
+}

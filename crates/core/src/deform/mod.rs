@@ -24,7 +24,7 @@ pub use newton::{Inverse, InvertError, NewtonOptions, invert};
 pub use skin::{Joint, MIN_BONE_LENGTH, Pose, Skin, SkinDeformer, SkinError, SkinMode};
 pub use stack::{DeformerStack, SharedWeights, StackError};
 pub use twist::Twist;
-pub use weights::{GridWeights, GridWeightsError, JointWeight, Top4Weights, WeightField};
+pub use weights::{GridWeights, GridWeightsError, JointWeight, MAX_NODE_INFLUENCES, WeightField};
 
 use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};

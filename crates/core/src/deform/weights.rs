@@ -3,6 +3,12 @@
 //! Weights are derived data (computed from the skeleton and the shape, never saved in the scene),
 //! so they live in runtime objects behind [`WeightField`]; [`GridWeights`] samples a grid
 //! trilinearly.
+//!
+//! **One weight model.** A grid keeps at most [`MAX_NODE_INFLUENCES`] (four) joints per node: its
+//! constructor prunes every node to its four largest weights and renormalises them. The CPU skin
+//! samples exactly those values, the GPU uploads them ([`GridWeights::top4`] only packs them) and
+//! the skinned glTF export writes what the field gives at each vertex, so the three consumers
+//! agree by construction (`docs/rigging.md`).
 
 use glam::Vec3;
 
@@ -28,8 +34,9 @@ pub trait WeightField {
     /// Calls `sink` once for every joint whose weight or gradient may be non-zero at `p`.
     fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight));
 
-    /// The grid this field samples, when it is one: the GPU uploads its four largest weights per
-    /// node and samples them as [`Top4Weights`] does. `None` for fields given as functions.
+    /// The grid this field samples, when it is one: the GPU uploads its (at most four) weights per
+    /// node ([`GridWeights::top4`]) and samples them trilinearly, as the grid does on the CPU.
+    /// `None` for fields given as functions.
     fn grid(&self) -> Option<&GridWeights> {
         None
     }
@@ -58,6 +65,10 @@ impl<W: WeightField + ?Sized> WeightField for std::sync::Arc<W> {
         (**self).grid()
     }
 }
+
+/// Most joints with a non-zero weight a [`GridWeights`] node keeps: the four that GPU skinning
+/// samples per node and glTF holds per influence set.
+pub const MAX_NODE_INFLUENCES: usize = 4;
 
 /// Why a weight grid could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -93,6 +104,10 @@ pub enum GridWeightsError {
 
 /// Weights given at the nodes of a regular grid, interpolated trilinearly.
 ///
+/// Every node holds at most [`MAX_NODE_INFLUENCES`] non-zero weights (the constructors prune the
+/// rest), so this one field is what the CPU, the GPU and the glTF export all skin with. Between
+/// nodes a point mixes its eight corners, so it may be influenced by more than four joints.
+///
 /// Outside the grid box a point takes the weights of the nearest point of the box (the gradient
 /// across the clamped axes is zero). The weights are continuous; their gradients jump across
 /// cell faces, as trilinear interpolation's do.
@@ -110,7 +125,9 @@ impl GridWeights {
     /// A grid over the box `min`..`max` with `nodes` nodes per axis, holding `joint_count` weights
     /// per node (node index x fastest, then y, then z; joint fastest of all).
     ///
-    /// Each node's weights must sum to one within 10⁻³; they are rescaled to sum to one exactly.
+    /// Each node's weights must sum to one within 10⁻³. A node with more than
+    /// [`MAX_NODE_INFLUENCES`] non-zero weights keeps its four largest (ties to the lower joint
+    /// index); every node is then rescaled to sum to one.
     pub fn new(
         min: Vec3,
         max: Vec3,
@@ -122,7 +139,8 @@ impl GridWeights {
     }
 
     /// [`new`](Self::new) from the cell size, without the rescaling: the values are kept bit for
-    /// bit (for weights read back from the cache, which were rescaled when first built).
+    /// bit (for weights read back from the cache, which were pruned and rescaled when first
+    /// built). A node with more than four weights is still pruned and rescaled.
     pub(crate) fn new_exact(
         min: Vec3,
         cell: Vec3,
@@ -164,8 +182,10 @@ impl GridWeights {
             if !sum.is_finite() || (sum - 1.0).abs() > 1e-3 {
                 return Err(GridWeightsError::NotPartitionOfUnity { node, sum });
             }
-            if rescale {
-                row.iter_mut().for_each(|w| *w /= sum);
+            let pruned = prune_row(row);
+            if rescale || pruned {
+                let kept: f32 = row.iter().sum();
+                row.iter_mut().for_each(|w| *w /= kept);
             }
         }
         let cell = (max - min) / Vec3::new(n[0] as f32 - 1.0, n[1] as f32 - 1.0, n[2] as f32 - 1.0);
@@ -235,27 +255,20 @@ impl GridWeights {
         &self.values
     }
 
-    /// Each node's four largest weights with their joints, renormalized to sum to one, in node
-    /// order (x fastest, see [`dims`](Self::dims)): the form the GPU samples. Slots beyond the
-    /// joint count (or holding zero weight) are joint 0 with weight 0; the used slots come in
-    /// decreasing weight, ties broken by the lower joint index.
+    /// Each node's (at most four) non-zero weights with their joints, in node order (x fastest, see
+    /// [`dims`](Self::dims)): the form the GPU uploads. The weights are the grid's own values, bit
+    /// for bit (the constructor already pruned and renormalised them), so sampling these four
+    /// per node trilinearly is sampling this grid. Unused slots are joint 0 with weight 0; the
+    /// used slots come in decreasing weight, ties broken by the lower joint index.
     pub fn top4(&self) -> Vec<([u32; 4], [f32; 4])> {
         self.values
             .chunks(self.joints)
             .map(|row| {
-                let mut order: Vec<u32> = (0..row.len() as u32).collect();
-                order.sort_by(|&a, &b| row[b as usize].total_cmp(&row[a as usize]).then(a.cmp(&b)));
                 let mut joints = [0u32; 4];
                 let mut weights = [0.0f32; 4];
-                for (slot, &j) in order.iter().take(4).enumerate() {
-                    if row[j as usize] > 0.0 {
-                        joints[slot] = j;
-                        weights[slot] = row[j as usize];
-                    }
-                }
-                let sum: f32 = weights.iter().sum();
-                if sum > 0.0 {
-                    weights.iter_mut().for_each(|w| *w /= sum);
+                for (slot, j) in largest(row).into_iter().enumerate() {
+                    joints[slot] = j as u32;
+                    weights[slot] = row[j];
                 }
                 (joints, weights)
             })
@@ -288,6 +301,30 @@ impl GridWeights {
         });
         (corners, frac, slope)
     }
+}
+
+/// The joints of `row`'s (at most [`MAX_NODE_INFLUENCES`]) largest positive weights, in decreasing
+/// weight, ties broken by the lower joint index.
+fn largest(row: &[f32]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..row.len()).filter(|&j| row[j] > 0.0).collect();
+    order.sort_by(|&a, &b| row[b].total_cmp(&row[a]).then(a.cmp(&b)));
+    order.truncate(MAX_NODE_INFLUENCES);
+    order
+}
+
+/// Zeroes every weight of `row` but its [`MAX_NODE_INFLUENCES`] largest positive ones (see
+/// [`largest`]); returns whether it changed anything. A row with at most four positive weights
+/// and none negative is left as it is.
+fn prune_row(row: &mut [f32]) -> bool {
+    let keep = largest(row);
+    let mut changed = false;
+    for (j, w) in row.iter_mut().enumerate() {
+        if *w != 0.0 && !keep.contains(&j) {
+            *w = 0.0;
+            changed = true;
+        }
+    }
+    changed
 }
 
 /// Trilinear interpolation of eight corner values (corner order of `GridWeights::locate`) and
@@ -328,73 +365,6 @@ impl WeightField for GridWeights {
             let (weight, d) = trilinear(c, frac);
             sink(JointWeight {
                 joint: joint as u32,
-                weight,
-                gradient: Vec3::new(d[0] * slope[0], d[1] * slope[1], d[2] * slope[2]),
-            });
-        }
-    }
-}
-
-/// A [`GridWeights`] reduced to each node's four largest weights ([`GridWeights::top4`]) and
-/// sampled the way the GPU samples it: every corner contributes its four joints, trilinearly.
-///
-/// It is the CPU reference for the GPU's weights; where a node has more than four joints with
-/// non-zero weight it differs from the full grid by the dropped weights.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Top4Weights {
-    grid: GridWeights,
-    top: Vec<([u32; 4], [f32; 4])>,
-}
-
-impl Top4Weights {
-    /// The top-four form of `grid` (which it keeps for the geometry).
-    pub fn new(grid: GridWeights) -> Self {
-        let top = grid.top4();
-        Self { grid, top }
-    }
-
-    /// Per node, its four joints and weights, in node order (x fastest).
-    pub fn nodes(&self) -> &[([u32; 4], [f32; 4])] {
-        &self.top
-    }
-
-    /// The full grid it was made from.
-    pub fn grid(&self) -> &GridWeights {
-        &self.grid
-    }
-}
-
-impl WeightField for Top4Weights {
-    fn joint_count(&self) -> usize {
-        self.grid.joints
-    }
-
-    fn grid(&self) -> Option<&GridWeights> {
-        Some(&self.grid)
-    }
-
-    fn weights(&self, p: Vec3, sink: &mut dyn FnMut(JointWeight)) {
-        let (corners, frac, slope) = self.grid.locate(p);
-        // At most 32 distinct joints among the corners.
-        let mut joints: Vec<u32> = Vec::with_capacity(32);
-        for &n in &corners {
-            let (js, ws) = self.top[n];
-            for s in 0..4 {
-                if ws[s] > 0.0 && !joints.contains(&js[s]) {
-                    joints.push(js[s]);
-                }
-            }
-        }
-        for joint in joints {
-            let c = corners.map(|n| {
-                let (js, ws) = self.top[n];
-                (0..4)
-                    .find(|&s| js[s] == joint && ws[s] > 0.0)
-                    .map_or(0.0, |s| ws[s])
-            });
-            let (weight, d) = trilinear(c, frac);
-            sink(JointWeight {
-                joint,
                 weight,
                 gradient: Vec3::new(d[0] * slope[0], d[1] * slope[1], d[2] * slope[2]),
             });
@@ -477,57 +447,126 @@ mod tests {
     }
 
     #[test]
-    fn top4_keeps_the_largest_four_renormalized() {
+    fn grids_keep_the_four_largest_weights_per_node_renormalized() {
         // Six joints with distinct weights at every node: 0.3, 0.25, 0.2, 0.15, 0.06, 0.04.
         let base = [0.04f32, 0.3, 0.06, 0.25, 0.2, 0.15];
         let grid = GridWeights::from_fn(Vec3::ZERO, Vec3::ONE, [2, 3, 2], 6, |_, w| {
             w.copy_from_slice(&base)
         })
         .unwrap();
+        let kept = 0.3 + 0.25 + 0.2 + 0.15;
+        let want = [0.0, 0.3 / kept, 0.0, 0.25 / kept, 0.2 / kept, 0.15 / kept];
+        for row in grid.values().chunks(6) {
+            for (w, x) in row.iter().zip(want) {
+                assert!((w - x).abs() < 1e-6, "{row:?}");
+            }
+        }
         let top = grid.top4();
         assert_eq!(top.len(), 12);
         let (joints, weights) = top[5];
         assert_eq!(joints, [1, 3, 4, 5]);
-        let kept = 0.3 + 0.25 + 0.2 + 0.15;
-        for (w, want) in weights.iter().zip([0.3, 0.25, 0.2, 0.15]) {
-            assert!((w - want / kept).abs() < 1e-6, "{weights:?}");
+        // The packed form is the grid's own values, bit for bit.
+        for (slot, &j) in joints.iter().enumerate() {
+            assert_eq!(
+                weights[slot].to_bits(),
+                grid.values()[5 * 6 + j as usize].to_bits()
+            );
         }
-        // Sampled, the top-four field is a partition of unity without the two smallest joints.
-        let field = Top4Weights::new(grid);
-        let w = collect(&field, Vec3::new(0.3, 0.7, 0.2));
+        // Sampled, the grid is a partition of unity without the two smallest joints.
+        let w = collect(&grid, Vec3::new(0.3, 0.7, 0.2));
         let sum: f32 = w.iter().map(|w| w.weight).sum();
         assert!((sum - 1.0).abs() < 1e-6);
         assert!(w.iter().all(|w| [1, 3, 4, 5].contains(&w.joint)));
+        // Rebuilt from its values (as the cache does), a pruned grid is kept bit for bit.
+        let again = GridWeights::new_exact(
+            grid.min(),
+            grid.cell_size(),
+            grid.dims(),
+            6,
+            grid.values().to_vec(),
+        )
+        .unwrap();
+        assert_eq!(again, grid);
+    }
+
+    /// The GPU's sampling: every corner contributes its packed joints, trilinearly.
+    fn sample_packed(grid: &GridWeights, p: Vec3) -> Vec<JointWeight> {
+        let top = grid.top4();
+        let (corners, frac, slope) = grid.locate(p);
+        let mut joints: Vec<u32> = Vec::new();
+        for &n in &corners {
+            let (js, ws) = top[n];
+            for s in 0..4 {
+                if ws[s] > 0.0 && !joints.contains(&js[s]) {
+                    joints.push(js[s]);
+                }
+            }
+        }
+        joints.sort_unstable();
+        joints
+            .into_iter()
+            .map(|joint| {
+                let c = corners.map(|n| {
+                    let (js, ws) = top[n];
+                    (0..4)
+                        .find(|&s| js[s] == joint && ws[s] > 0.0)
+                        .map_or(0.0, |s| ws[s])
+                });
+                let (weight, d) = trilinear(c, frac);
+                JointWeight {
+                    joint,
+                    weight,
+                    gradient: Vec3::new(d[0] * slope[0], d[1] * slope[1], d[2] * slope[2]),
+                }
+            })
+            .collect()
     }
 
     #[test]
-    fn top4_of_few_joints_samples_like_the_full_grid() {
-        let ramp = |p: Vec3| (0.3 + 0.4 * p.x * p.y).clamp(0.0, 1.0);
-        let grid = GridWeights::from_fn(Vec3::splat(-1.0), Vec3::ONE, [4, 5, 3], 3, |p, w| {
-            w[0] = ramp(p);
-            w[1] = 0.0;
-            w[2] = 1.0 - ramp(p);
+    fn the_packed_four_per_node_sample_like_the_grid() {
+        // Six overlapping joints whose order changes across the grid, so the nodes keep different
+        // four-joint sets and a point between them mixes more than four joints.
+        let grid = GridWeights::from_fn(Vec3::splat(-1.0), Vec3::ONE, [5, 6, 4], 6, |p, w| {
+            for (j, wj) in w.iter_mut().enumerate() {
+                let centre = -1.0 + 0.4 * j as f32;
+                *wj = (-(p.x + 0.3 * p.y - centre).powi(2) * 3.0).exp() + 0.01;
+            }
+            let sum: f32 = w.iter().sum();
+            w.iter_mut().for_each(|x| *x /= sum);
         })
         .unwrap();
-        // Unused slots are joint 0 with weight 0.
-        assert_eq!(grid.top4()[0].0[2..], [0, 0]);
-        assert_eq!(grid.top4()[0].1[2..], [0.0, 0.0]);
-        let top = Top4Weights::new(grid.clone());
+        for row in grid.values().chunks(6) {
+            assert!(row.iter().filter(|&&w| w > 0.0).count() <= MAX_NODE_INFLUENCES);
+        }
         let mut rng = Rng::new(5);
-        for _ in 0..200 {
+        let mut most = 0;
+        for _ in 0..300 {
             let p = rng.cube(1.2);
             let mut full = collect(&grid, p);
-            let mut four = collect(&top, p);
             full.sort_by_key(|w| w.joint);
-            four.sort_by_key(|w| w.joint);
-            assert_eq!(full.len(), four.len());
-            for (a, b) in full.iter().zip(&four) {
+            let packed = sample_packed(&grid, p);
+            most = most.max(packed.len());
+            assert_eq!(full.len(), packed.len(), "at {p}");
+            for (a, b) in full.iter().zip(&packed) {
                 assert_eq!(a.joint, b.joint);
-                assert!((a.weight - b.weight).abs() < 1e-6);
-                assert!((a.gradient - b.gradient).length() < 1e-5);
+                assert_eq!(a.weight.to_bits(), b.weight.to_bits());
+                assert_eq!(a.gradient, b.gradient);
             }
+            let sum: f32 = full.iter().map(|w| w.weight).sum();
+            assert!((sum - 1.0).abs() < 1e-5, "{sum}");
         }
-        assert_eq!(grid.dims(), [4, 5, 3]);
+        assert!(
+            most > MAX_NODE_INFLUENCES,
+            "no point mixes more than four joints"
+        );
+        // Unused slots are joint 0 with weight 0.
+        let few = GridWeights::from_fn(Vec3::ZERO, Vec3::ONE, [2, 2, 2], 3, |p, w| {
+            w.copy_from_slice(&[p.x, 0.0, 1.0 - p.x]);
+        })
+        .unwrap();
+        assert_eq!(few.top4()[1], ([0, 0, 0, 0], [1.0, 0.0, 0.0, 0.0]));
+        assert_eq!(few.top4()[0], ([2, 0, 0, 0], [1.0, 0.0, 0.0, 0.0]));
+        assert_eq!(few.dims(), [2, 2, 2]);
         assert!((grid.max() - Vec3::ONE).length() < 1e-6);
     }
 }

@@ -111,6 +111,9 @@ pub struct Exported {
     pub joints: usize,
     /// Animations written (0 unless skinned).
     pub animations: usize,
+    /// JOINTS_n/WEIGHTS_n sets written (0 unless skinned): enough for the vertex with the most
+    /// joints, so every vertex carries every weight the scene's skin blends there.
+    pub influence_sets: usize,
     /// Vertices whose normal is area-weighted rather than `J⁻ᵀ ∇S` (see `docs/gltf.md`).
     pub normal_fallbacks: usize,
 }
@@ -120,8 +123,8 @@ pub struct Exported {
 ///
 /// Without `skinned`: the surface of the whole deformer stack as the scene stands (pose it first
 /// with [`pose_scene`](crate::rig::pose_scene)), with POSITION, NORMAL, COLOR_0 and indices.
-/// With `skinned`: the surface of the deformers before the skin (the rest shape) with JOINTS_0 and
-/// WEIGHTS_0, the skeleton as nodes placed in the scene's posed transforms, inverse bind matrices
+/// With `skinned`: the surface of the deformers before the skin (the rest shape) with every
+/// vertex's weights in JOINTS_n/WEIGHTS_n sets of four (largest first), the skeleton as nodes placed in the scene's posed transforms, inverse bind matrices
 /// from the rest transforms, and every clip as an animation. Deformed-space brushes are not
 /// exported.
 pub fn export_scene(
@@ -150,13 +153,18 @@ pub fn export_scene(
             },
         }],
     });
-    let (mesh, joints, animations) = if options.skinned {
+    let (mesh, joints, animations, influence_sets) = if options.skinned {
         let parts = skinning::split(scene, weights)?;
         let prefix = DeformerStack::new(&scene.deformers[..parts.index], &[])?;
         let mesh = surface_mesh(&job, &prefix, options.resolution, options.max_vertices)?;
         let primitive = primitive(&mut builder, &mesh);
         let written = skinning::write_skin(&mut builder, &mut root, &parts, &mesh, primitive)?;
-        (mesh, written.joints, written.animations)
+        (
+            mesh,
+            written.joints,
+            written.animations,
+            written.influence_sets,
+        )
     } else {
         let stack = DeformerStack::new(&scene.deformers, weights)?;
         let mesh = surface_mesh(&job, &stack, options.resolution, options.max_vertices)?;
@@ -164,7 +172,7 @@ pub fn export_scene(
         root["meshes"] = json!([{ "name": "sinew surface", "primitives": [primitive] }]);
         root["nodes"] = json!([{ "name": "sinew surface", "mesh": 0 }]);
         root["scenes"] = json!([{ "nodes": [0] }]);
-        (mesh, 0, 0)
+        (mesh, 0, 0, 0)
     };
     let (min, max) = min_max(&mesh.positions);
     Ok(Exported {
@@ -175,6 +183,7 @@ pub fn export_scene(
         max,
         joints,
         animations,
+        influence_sets,
         normal_fallbacks: mesh.normal_fallbacks,
     })
 }

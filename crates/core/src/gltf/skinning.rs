@@ -53,9 +53,11 @@ pub(super) fn split<'a>(
     })
 }
 
-/// The four largest weights of `field` at `p`, renormalized to sum to 1 (joint 0 with weight 1
-/// where the field gives none).
-pub(super) fn top_four(field: &dyn WeightField, p: glam::Vec3) -> ([u16; 4], [f32; 4]) {
+/// Every joint with a positive weight in `field` at `p`, largest first (ties to the lower joint),
+/// renormalised to sum to 1 (joint 0 with weight 1 where the field gives none). These are the
+/// weights the scene's own skin blends at `p`, all of them: a point between grid nodes mixes the
+/// (up to four) joints of each of its eight corners.
+pub(super) fn influences(field: &dyn WeightField, p: glam::Vec3) -> Vec<(u16, f32)> {
     let mut all: Vec<(u32, f32)> = Vec::new();
     field.weights(p, &mut |w| {
         if w.weight > 0.0 {
@@ -66,16 +68,20 @@ pub(super) fn top_four(field: &dyn WeightField, p: glam::Vec3) -> ([u16; 4], [f3
         }
     });
     all.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    all.truncate(4);
     let sum: f32 = all.iter().map(|(_, w)| w).sum();
-    let (mut joints, mut weights) = ([0u16; 4], [0.0f32; 4]);
     if !(sum.is_finite() && sum > 0.0) {
-        weights[0] = 1.0;
-        return (joints, weights);
+        return vec![(0, 1.0)];
     }
-    for (slot, (j, w)) in all.into_iter().enumerate() {
-        joints[slot] = j as u16;
-        weights[slot] = w / sum;
+    all.into_iter().map(|(j, w)| (j as u16, w / sum)).collect()
+}
+
+/// Slots `4·set .. 4·set + 4` of one vertex's influences as a glTF JOINTS/WEIGHTS pair (empty
+/// slots: joint 0, weight 0).
+pub(super) fn influence_set(influences: &[(u16, f32)], set: usize) -> ([u16; 4], [f32; 4]) {
+    let (mut joints, mut weights) = ([0u16; 4], [0.0f32; 4]);
+    for (slot, &(j, w)) in influences.iter().skip(4 * set).take(4).enumerate() {
+        joints[slot] = j;
+        weights[slot] = w;
     }
     (joints, weights)
 }
@@ -84,10 +90,12 @@ pub(super) fn top_four(field: &dyn WeightField, p: glam::Vec3) -> ([u16; 4], [f3
 pub(super) struct Written {
     pub joints: usize,
     pub animations: usize,
+    pub influence_sets: usize,
 }
 
-/// Adds JOINTS_0/WEIGHTS_0 to `primitive`, and the mesh, joint nodes, skin and animations to
-/// `root`.
+/// Adds JOINTS_n/WEIGHTS_n to `primitive` (as many sets of four as the vertex with the most
+/// influences needs, the largest weights in set 0), and the mesh, joint nodes, skin and
+/// animations to `root`.
 pub(super) fn write_skin(
     builder: &mut BufferBuilder,
     root: &mut Value,
@@ -97,11 +105,20 @@ pub(super) fn write_skin(
 ) -> Result<Written, ExportError> {
     let skin = parts.skin;
     let field: &dyn WeightField = parts.weights.as_ref();
-    let (joints, weights): (Vec<[u16; 4]>, Vec<[f32; 4]>) =
-        mesh.positions.iter().map(|&p| top_four(field, p)).unzip();
-    primitive["attributes"]["JOINTS_0"] = json!(builder.joints(&joints));
-    primitive["attributes"]["WEIGHTS_0"] =
-        json!(builder.vec4(&weights, super::glb::Target::Vertices));
+    let per_vertex: Vec<Vec<(u16, f32)>> = mesh
+        .positions
+        .iter()
+        .map(|&p| influences(field, p))
+        .collect();
+    let most = per_vertex.iter().map(Vec::len).max().unwrap_or(1);
+    let influence_sets = most.div_ceil(4).max(1);
+    for set in 0..influence_sets {
+        let (joints, weights): (Vec<[u16; 4]>, Vec<[f32; 4]>) =
+            per_vertex.iter().map(|v| influence_set(v, set)).unzip();
+        primitive["attributes"][format!("JOINTS_{set}")] = json!(builder.joints(&joints));
+        primitive["attributes"][format!("WEIGHTS_{set}")] =
+            json!(builder.vec4(&weights, super::glb::Target::Vertices));
+    }
     root["meshes"] = json!([{ "name": "sinew rest surface", "primitives": [primitive] }]);
 
     let n = skin.joints.len();
@@ -160,6 +177,7 @@ pub(super) fn write_skin(
     Ok(Written {
         joints: n,
         animations: count,
+        influence_sets,
     })
 }
 

@@ -6,7 +6,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, MatMut};
 use glam::{DQuat, DVec3, Vec3};
 
-use crate::deform::{GridWeights, GridWeightsError, Skin};
+use crate::deform::{GridWeights, GridWeightsError, MAX_NODE_INFLUENCES, Skin};
 use crate::eval::distances_batch;
 use crate::ir::Program;
 use crate::validate::{FieldPath, Validate, ValidationError};
@@ -103,6 +103,11 @@ pub struct BbwReport {
     pub iterations: Vec<u32>,
     /// Per joint, whether the active-set method converged within the iteration cap.
     pub converged: Vec<bool>,
+    /// Active nodes where more than [`MAX_NODE_INFLUENCES`] joints had a weight, so the grid
+    /// kept only their four largest.
+    pub pruned_nodes: usize,
+    /// The largest weight sum an active node lost to that pruning (before renormalising).
+    pub max_pruned_weight: f32,
 }
 
 /// Weights with the figures and node data of their computation.
@@ -115,7 +120,8 @@ pub struct BbwSolution {
     // Node data for the tests' checks.
     #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) grid: Grid,
-    /// Normalised weights of the active nodes, `values[active * joints + joint]`.
+    /// Normalised weights of the active nodes, `values[active * joints + joint]`, as solved:
+    /// before the grid prunes each node to its four largest.
     #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) values: Vec<f64>,
     /// Per active node, the joint it is a handle of.
@@ -255,6 +261,7 @@ pub fn solve_bbw(
             row.iter_mut().for_each(|w| *w = 1.0 / joints as f64);
         }
     }
+    let (pruned_nodes, max_pruned_weight) = pruning(&values, joints);
     let weights = grid_weights(&grid, &values, joints)?;
     progress(1.0);
     Ok(BbwSolution {
@@ -266,11 +273,30 @@ pub fn solve_bbw(
             handle_nodes,
             iterations,
             converged,
+            pruned_nodes,
+            max_pruned_weight,
         },
         grid,
         values,
         handle,
     })
+}
+
+/// How many rows of `values` hold more than [`MAX_NODE_INFLUENCES`] positive weights, and the
+/// largest sum of the weights beyond each row's four largest.
+fn pruning(values: &[f64], joints: usize) -> (usize, f32) {
+    let (mut nodes, mut most) = (0, 0.0f64);
+    let mut row_sorted = Vec::with_capacity(joints);
+    for row in values.chunks(joints) {
+        row_sorted.clear();
+        row_sorted.extend(row.iter().copied().filter(|&w| w > 0.0));
+        if row_sorted.len() > MAX_NODE_INFLUENCES {
+            nodes += 1;
+            row_sorted.sort_by(|a, b| b.total_cmp(a));
+            most = most.max(row_sorted[MAX_NODE_INFLUENCES..].iter().sum());
+        }
+    }
+    (nodes, most as f32)
 }
 
 fn build_grid(program: &Program, settings: &BbwSettings) -> Result<Grid, BbwError> {
@@ -582,7 +608,9 @@ pub(crate) fn solve_bone(
 const EXTERIOR_SWEEPS: usize = 24;
 
 /// The grid weights, inactive nodes taking the weights of the nearest active node (by a
-/// breadth-first fill over the grid), then smoothed.
+/// breadth-first fill over the grid), then smoothed. [`GridWeights::new`] then prunes every node
+/// to its four largest weights and renormalises: that pruned grid is the one weight field every
+/// consumer skins with.
 fn grid_weights(grid: &Grid, values: &[f64], joints: usize) -> Result<GridWeights, BbwError> {
     let total = grid.index.len();
     let mut source = vec![u32::MAX; total];

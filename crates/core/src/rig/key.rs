@@ -10,8 +10,9 @@ use crate::deform::Skin;
 use crate::ir::Program;
 
 /// Version of what the key covers and of the cache file layout; bump it when either, or the
-/// solver's results, change.
-pub const WEIGHTS_FORMAT_VERSION: u32 = 2;
+/// solver's results, change. Version 3: every node holds at most its four largest weights,
+/// renormalised (earlier files hold every joint's weight, and are recomputed).
+pub const WEIGHTS_FORMAT_VERSION: u32 = 3;
 
 /// 128-bit FNV-1a.
 #[derive(Debug, Clone, Copy)]

@@ -26,7 +26,9 @@
 //! equality-constrained problem on the free nodes with a sparse Cholesky factorization (faer),
 //! move nodes that leave `[0, 1]` onto their bound, release bound nodes whose multiplier (the
 //! energy gradient) has the wrong sign, and repeat until neither happens. Nothing is clamped
-//! after an unconstrained solve. Finally each node's weights are divided by their sum.
+//! after an unconstrained solve. Finally each node's weights are divided by their sum, and the
+//! grid keeps each node's four largest, renormalised ([`GridWeights`]): the one weight field the
+//! CPU skin, the GPU and the glTF export all use. [`BbwReport`] counts the pruned nodes.
 //!
 //! [`scene_weights`] gives a scene's skins their weights through an on-disk cache keyed by
 //! [`weights_key`]; [`pose_scene`] poses a scene's skins from their clips.

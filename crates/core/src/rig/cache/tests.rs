@@ -86,7 +86,11 @@ fn corrupt_or_truncated_files_are_recomputed() {
     let mut flipped = good.clone();
     let last = flipped.len() - 3;
     flipped[last] ^= 0x10;
-    let damaged: [(&str, Vec<u8>); 4] = [
+    // A file of the previous format (every joint's weight per node) is not taken either.
+    let mut older = good.clone();
+    older[8..12].copy_from_slice(&2u32.to_le_bytes());
+    let damaged: [(&str, Vec<u8>); 5] = [
+        ("format version 2", older),
         ("truncated", good[..good.len() - 5].to_vec()),
         ("header only", good[..40].to_vec()),
         ("flipped bit", flipped),

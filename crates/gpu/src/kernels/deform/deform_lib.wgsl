@@ -333,7 +333,8 @@ fn q_sandwich2(a: vec4<f32>, x: vec3<f32>, b: vec4<f32>) -> vec3<f32> {
 
 // Skin: mode (0 LBS, 1 DQS), joints, node counts (3), grid min (3), cell size (3), then 20 per
 // joint (matrix columns, translation, real and dual quaternion), then 8 per node (four joints as
-// bits, four weights). The weights are sampled as `Top4Weights`: every corner of the point's
+// bits, four weights: the grid's own values, `GridWeights::top4`). The weights are sampled as
+// `GridWeights` samples them on the CPU: every corner of the point's
 // cell contributes its four joints with its trilinear coefficient, and since LBS and the DQS
 // blend are linear in the weights and their gradients, contributions of one joint simply add.
 fn eval_skin(o: u32, p: vec3<f32>) -> Evaluation {

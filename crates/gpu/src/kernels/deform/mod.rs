@@ -10,8 +10,9 @@
 //! operation, and composes the layers in order (`deformers[0]` first).
 //!
 //! A skin uploads each joint's motion (matrix, translation and dual quaternion, as
-//! `SkinDeformer` computes them) and its weight grid reduced to every node's four largest weights
-//! (`GridWeights::top4`), which the kernel samples trilinearly as `Top4Weights` does on the CPU.
+//! `SkinDeformer` computes them) and its weight grid's (at most four) weights per node, packed by
+//! `GridWeights::top4` bit for bit; the kernel samples them trilinearly, as `GridWeights` does
+//! on the CPU, so both skin with the same field.
 //! Skins therefore need their weight fields ([`DeformEncoding::with_weights`]), and those must be
 //! grids.
 
@@ -65,7 +66,7 @@ pub enum DeformKind {
     KelvinletPinch = 5,
     /// Cubic free-form deformation ([`Ffd`]), Bernstein or clamped B-spline per axis.
     Ffd = 6,
-    /// Skinning over a skeleton (LBS or DQS) with each weight-grid node's four largest weights.
+    /// Skinning over a skeleton (LBS or DQS) with each weight-grid node's (at most four) weights.
     Skin = 7,
 }
 
