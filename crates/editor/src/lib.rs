@@ -25,6 +25,10 @@ struct Cli {
 struct EditArgs {
     /// Scene file (RON) to open; without one, the embedded default creature.
     scene: Option<std::path::PathBuf>,
+    /// Close the window once the viewport shows its first full-resolution image, printing what
+    /// it drew (a scripted start and quit, for smoke tests under Xvfb).
+    #[arg(long)]
+    exit_after_render: bool,
 }
 
 #[derive(Subcommand)]
@@ -62,8 +66,8 @@ where
         Err(e) => return Err(anyhow::anyhow!("{}", e.render().to_string().trim_end())),
     };
     match cli.command {
-        None => app::run(None),
-        Some(Command::Edit(args)) => app::run(args.scene),
+        None => app::run(None, false),
+        Some(Command::Edit(args)) => app::run(args.scene, args.exit_after_render),
         Some(Command::Render(args)) => render_cmd::run(&args),
         Some(Command::Eval(args)) => sinew_eval::run(&args),
         Some(Command::ExportMesh(args)) => export_cmd::run(&args),

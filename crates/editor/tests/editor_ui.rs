@@ -353,8 +353,8 @@ fn snapshot(h: &mut Harness<'_, SinewApp>, name: &str) {
     h.snapshot_options(name, &options);
 }
 
-#[test]
-fn snapshot_of_the_default_scene() {
+/// The editor on the default creature, rendered on wgpu for snapshots.
+fn snapshot_harness() -> Harness<'static, SinewApp> {
     let mut h = Harness::builder()
         .with_size(SIZE)
         .with_max_steps(64)
@@ -368,24 +368,18 @@ fn snapshot_of_the_default_scene() {
             )
         });
     h.run();
+    h
+}
+
+#[test]
+fn snapshot_of_the_default_scene() {
+    let mut h = snapshot_harness();
     snapshot(&mut h, "default_scene");
 }
 
 #[test]
 fn snapshot_of_a_selected_brush() {
-    let mut h = Harness::builder()
-        .with_size(SIZE)
-        .with_max_steps(64)
-        .wgpu()
-        .with_render_cursor(false)
-        .build_eframe(|cc| {
-            SinewApp::with_persisted(
-                &cc.egui_ctx,
-                Project::new(Scene::default_scene()),
-                Persisted::default(),
-            )
-        });
-    h.run();
+    let mut h = snapshot_harness();
     h.get_by_role_and_label(Role::Button, "head").click();
     h.run();
     snapshot(&mut h, "selected_brush");

@@ -1,6 +1,7 @@
 //! Everything a menu, a shortcut or a panel can ask the editor to do, and how it is done.
 
 use super::SinewApp;
+use super::add_menu::kind_name;
 use super::brush_path::{self, BrushPath};
 use super::files::Purpose;
 use super::orbit::AxisView;
@@ -189,18 +190,7 @@ impl SinewApp {
 
 /// A brush of `shape` at `at`, named after its kind and numbered to be unique in `scene`.
 fn new_brush(scene: &Scene, shape: Shape, at: glam::Vec3) -> Brush {
-    let kind = match &shape {
-        Shape::Sphere { .. } => "sphere",
-        Shape::Box { .. } => "box",
-        Shape::RoundedBox { .. } => "rounded box",
-        Shape::Capsule { .. } => "capsule",
-        Shape::Cylinder { .. } => "cylinder",
-        Shape::Cone { .. } => "cone",
-        Shape::Torus { .. } => "torus",
-        Shape::Ellipsoid { .. } => "ellipsoid",
-        Shape::Plane => "plane",
-        Shape::Group { .. } => "group",
-    };
+    let kind = kind_name(&shape).1;
     let taken = |name: &str| scene.brushes.iter().any(|b| b.name == name);
     let name = (1..)
         .map(|i| {

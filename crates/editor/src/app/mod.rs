@@ -59,6 +59,8 @@ struct Runtime {
     title: String,
     /// Set once closing was confirmed (or nothing was unsaved).
     allow_close: bool,
+    /// Close once the first full-resolution image is shown (`sinew edit --exit-after-render`).
+    exit_after_render: bool,
 }
 
 /// The editor app.
@@ -93,6 +95,7 @@ impl SinewApp {
                 confirm: None,
                 title: String::new(),
                 allow_close: false,
+                exit_after_render: false,
             },
             project,
         }
@@ -240,6 +243,20 @@ impl eframe::App for SinewApp {
         self.runtime
             .viewport
             .request(&self.project.scene, &self.state);
+        if self.runtime.exit_after_render && self.runtime.viewport.is_refined() {
+            if let Some(shown) = self.runtime.viewport.shown() {
+                println!(
+                    "sinew: drew {} ({}) at full resolution ({}x{}) in {:.0} ms",
+                    self.project.file_name(),
+                    shown.method,
+                    shown.size[0],
+                    shown.size[1],
+                    shown.elapsed.as_secs_f64() * 1e3
+                );
+            }
+            self.runtime.exit_after_render = false;
+            self.apply_confirmed(&ctx, Action::Quit);
+        }
         let title = self.project.title();
         if title != self.runtime.title {
             ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
@@ -252,8 +269,9 @@ impl eframe::App for SinewApp {
     }
 }
 
-/// Opens the editor window on the scene file at `path`, or on the embedded default scene.
-pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
+/// Opens the editor window on the scene file at `path`, or on the embedded default scene; with
+/// `exit_after_render`, closes it once the first full-resolution image is shown.
+pub fn run(path: Option<PathBuf>, exit_after_render: bool) -> anyhow::Result<()> {
     let project = match &path {
         Some(path) => Project::open(path)?,
         None => Project::new(Scene::default_scene()),
@@ -272,6 +290,7 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
             if let Some(path) = path {
                 app.state.remember(path);
             }
+            app.runtime.exit_after_render = exit_after_render;
             Ok(Box::new(app))
         }),
     )

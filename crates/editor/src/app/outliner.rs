@@ -2,6 +2,7 @@
 //! blend radius.
 
 use super::actions::Action;
+use super::add_menu::kind_name;
 use super::brush_path::BrushPath;
 use super::check::commit_brush;
 use super::editor_state::EditorState;
@@ -28,18 +29,7 @@ pub fn display_name(brush: &Brush) -> String {
     if !brush.name.is_empty() {
         return brush.name.clone();
     }
-    let kind = match &brush.shape {
-        Shape::Sphere { .. } => "sphere",
-        Shape::Box { .. } => "box",
-        Shape::RoundedBox { .. } => "rounded box",
-        Shape::Capsule { .. } => "capsule",
-        Shape::Cylinder { .. } => "cylinder",
-        Shape::Cone { .. } => "cone",
-        Shape::Torus { .. } => "torus",
-        Shape::Ellipsoid { .. } => "ellipsoid",
-        Shape::Plane => "plane",
-        Shape::Group { .. } => "group",
-    };
+    let kind = kind_name(&brush.shape).1;
     format!("({kind})")
 }
 

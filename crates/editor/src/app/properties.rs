@@ -2,6 +2,7 @@
 //! enters the project only when the loader's validation accepts it. A refused value is shown
 //! with the loader's message under its field.
 
+use super::add_menu::kind_name;
 use super::brush_path::brush;
 use super::check::commit_brush;
 use super::editor_state::EditorState;
@@ -126,7 +127,7 @@ fn brush_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, brush: &mut Brush) {
     ui.end_row();
 
     ui.label("shape");
-    ui.label(shape_kind(&brush.shape));
+    ui.label(kind_name(&brush.shape).0);
     ui.end_row();
     shape_fields_ui(ui, fields, &mut brush.shape);
 
@@ -232,22 +233,6 @@ fn section(ui: &mut egui::Ui, title: &str) {
     ui.end_row();
     ui.strong(title);
     ui.end_row();
-}
-
-/// The primitive's name as the Add menu and the file call it.
-fn shape_kind(shape: &Shape) -> &'static str {
-    match shape {
-        Shape::Sphere { .. } => "Sphere",
-        Shape::Box { .. } => "Box",
-        Shape::RoundedBox { .. } => "RoundedBox",
-        Shape::Capsule { .. } => "Capsule",
-        Shape::Cylinder { .. } => "Cylinder",
-        Shape::Cone { .. } => "Cone",
-        Shape::Torus { .. } => "Torus",
-        Shape::Ellipsoid { .. } => "Ellipsoid",
-        Shape::Plane => "Plane",
-        Shape::Group { .. } => "Group",
-    }
 }
 
 /// The parameters of each primitive, with the loader's rule of each in its hint.
