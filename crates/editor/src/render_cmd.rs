@@ -88,11 +88,12 @@ pub struct RenderArgs {
     /// the scene's render.hull_resolution, else 32).
     #[arg(long)]
     hull_res: Option<u32>,
-    /// Subdivide hull triangles whose start-point error exceeds this many pixels (0: never).
-    #[arg(long, default_value_t = 1.0)]
+    /// Subdivide hull triangles whose start-point error exceeds this many pixels (0: never, the
+    /// default: the Newton start refinement removes that error; see docs/nlst.md).
+    #[arg(long, default_value_t = CurveOptions::default().subdivision_px)]
     subdiv_px: f32,
     /// Most hull subdivision levels.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = CurveOptions::default().subdivision_levels)]
     subdiv_levels: u32,
     /// Turn off the Newton refinement of the start points of nlst and nlst-plus (on by default).
     #[arg(long)]

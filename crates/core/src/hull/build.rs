@@ -65,6 +65,9 @@ pub enum HullError {
     /// The requested isosurface offset is not a finite number.
     #[error("isosurface offset must be a finite number, found {0}")]
     Offset(f32),
+    /// The caller cancelled the build (a newer edit made it stale).
+    #[error("the hull build was cancelled")]
+    Cancelled,
     /// The field evaluated to NaN, so inside and outside cannot be told apart there.
     #[error("the field is not a number at {0}")]
     NotANumber(Vec3),
@@ -83,6 +86,9 @@ pub enum HullError {
     },
 }
 
+/// Asked during a hull build whether to give up: true once the build is no longer wanted.
+pub type Cancelled<'a> = &'a (dyn Fn() -> bool + Sync);
+
 /// Most grid vertices an extraction samples (about 128 MiB of f32 values).
 pub const MAX_GRID_VERTICES: u64 = 1 << 25;
 
@@ -94,6 +100,16 @@ pub const MAX_GRID_VERTICES: u64 = 1 << 25;
 /// so the surface is closed even where the field underestimates distance far from the shape. The
 /// enclosure argument is in `docs/hull.md`. A shape with no inside gives an empty mesh.
 pub fn build_hull(program: &Program, settings: &HullSettings) -> Result<HullMesh, HullError> {
+    build_hull_cancellable(program, settings, &|| false)
+}
+
+/// [`build_hull`], giving up with [`HullError::Cancelled`] soon after `cancelled` says so (it
+/// is asked before each slab of the grid is sampled).
+pub fn build_hull_cancellable(
+    program: &Program,
+    settings: &HullSettings,
+    cancelled: Cancelled<'_>,
+) -> Result<HullMesh, HullError> {
     let bounds = program.bounds;
     if !bounds.is_finite() {
         return Err(HullError::Unbounded {
@@ -121,7 +137,7 @@ pub fn build_hull(program: &Program, settings: &HullSettings) -> Result<HullMesh
 
     let cell = longest / settings.resolution as f32;
     let offset = lipschitz * cell * 3f32.sqrt() * (1.0 + settings.margin);
-    extract_level_set(program, cell, offset)
+    extract_level_set(program, cell, offset, cancelled)
 }
 
 /// Extracts the level set {S = `offset`} of `program` by marching tetrahedra on a cubic grid of
@@ -138,6 +154,17 @@ pub fn extract_isosurface(
     program: &Program,
     resolution: u32,
     offset: f32,
+) -> Result<HullMesh, HullError> {
+    extract_isosurface_cancellable(program, resolution, offset, &|| false)
+}
+
+/// [`extract_isosurface`], giving up with [`HullError::Cancelled`] soon after `cancelled` says
+/// so.
+pub fn extract_isosurface_cancellable(
+    program: &Program,
+    resolution: u32,
+    offset: f32,
+    cancelled: Cancelled<'_>,
 ) -> Result<HullMesh, HullError> {
     let bounds = program.bounds;
     if !bounds.is_finite() {
@@ -159,11 +186,16 @@ pub fn extract_isosurface(
     if !offset.is_finite() {
         return Err(HullError::Offset(offset));
     }
-    extract_level_set(program, longest / resolution as f32, offset)
+    extract_level_set(program, longest / resolution as f32, offset, cancelled)
 }
 
 /// The shared body of [`build_hull`] and [`extract_isosurface`], with validated inputs.
-fn extract_level_set(program: &Program, cell: f32, offset: f32) -> Result<HullMesh, HullError> {
+fn extract_level_set(
+    program: &Program,
+    cell: f32,
+    offset: f32,
+    cancelled: Cancelled<'_>,
+) -> Result<HullMesh, HullError> {
     let bounds = program.bounds;
     let padded = bounds.expand(offset.max(0.0) + cell);
     // Cells per axis, rounded up so the grid reaches past the padded bounds on the far side too.
@@ -177,7 +209,10 @@ fn extract_level_set(program: &Program, cell: f32, offset: f32) -> Result<HullMe
         });
     }
     let cells = cells_f.as_uvec3().max(UVec3::ONE);
-    let mut grid = Grid::sample(program, padded.min, cell, cells + 1);
+    let mut grid = Grid::sample(program, padded.min, cell, cells + 1, cancelled);
+    if cancelled() {
+        return Err(HullError::Cancelled);
+    }
 
     // f = S − δ, pushed away from zero so no surface vertex lands on a grid vertex (the sign,
     // which is all the enclosure argument uses, is unchanged), and forced outside on the border.

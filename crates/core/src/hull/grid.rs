@@ -18,14 +18,24 @@ pub(super) struct Grid {
 }
 
 impl Grid {
-    /// Samples `program` at every vertex of the lattice.
-    pub fn sample(program: &Program, origin: Vec3, cell: f32, dims: UVec3) -> Self {
+    /// Samples `program` at every vertex of the lattice; slabs not yet started when `cancelled`
+    /// says so are left at 0 (the caller then discards the grid).
+    pub fn sample(
+        program: &Program,
+        origin: Vec3,
+        cell: f32,
+        dims: UVec3,
+        cancelled: super::Cancelled<'_>,
+    ) -> Self {
         let slab = (dims.x * dims.y) as usize;
         let mut values = vec![0.0; slab * dims.z as usize];
         values
             .par_chunks_mut(slab)
             .enumerate()
             .for_each(|(k, out)| {
+                if cancelled() {
+                    return;
+                }
                 let points: Vec<Vec3> = (0..dims.y)
                     .flat_map(|j| {
                         (0..dims.x)

@@ -35,7 +35,8 @@ mod tetra;
 pub(crate) mod tests;
 
 pub use build::{
-    HullError, HullSettings, MAX_GRID_VERTICES, MAX_HULL_RESOLUTION, build_hull, extract_isosurface,
+    Cancelled, HullError, HullSettings, MAX_GRID_VERTICES, MAX_HULL_RESOLUTION, build_hull,
+    build_hull_cancellable, extract_isosurface, extract_isosurface_cancellable,
 };
 pub use bvh::{BvhNode, HullBvh};
 pub use ray::{HullHit, HullInterval, intervals_from_hits};

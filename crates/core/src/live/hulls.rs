@@ -15,7 +15,7 @@ use super::reuse::field_change_bound;
 use super::viewport::Viewport;
 use crate::bounds::Aabb;
 use crate::camera::Camera;
-use crate::hull::{HullError, HullMesh};
+use crate::hull::{Cancelled, HullError, HullMesh};
 use crate::trace::method::{
     CurveOptions, subdivide_for_view, undeformed_curved_hull, undeformed_volume_hull,
 };
@@ -111,6 +111,17 @@ impl HullStages {
         scene: &CompiledScene,
         view: &Viewport,
     ) -> Result<(Arc<HullMesh>, u64), HullError> {
+        self.curved_cancellable(scene, view, &|| false)
+    }
+
+    /// [`HullStages::curved`], giving up with [`HullError::Cancelled`] soon after `cancelled`
+    /// says so while the undeformed hull is built (a cancelled build caches nothing).
+    pub fn curved_cancellable(
+        &mut self,
+        scene: &CompiledScene,
+        view: &Viewport,
+        cancelled: Cancelled<'_>,
+    ) -> Result<(Arc<HullMesh>, u64), HullError> {
         let curve = &self.curve;
         let undeformed_key = key_of(|h| {
             scene.keys.undeformed.hash(h);
@@ -127,8 +138,9 @@ impl HullStages {
         let undeformed = match &self.undeformed {
             Some(stage) if keep => stage.clone(),
             _ => {
+                let hull =
+                    undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull, cancelled)?;
                 self.builds.undeformed += 1;
-                let hull = undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull)?;
                 self.built_from = scene.scene.deformed_brushes.is_empty().then(|| BuiltFrom {
                     brushes: scene.scene.brushes.clone(),
                     bounds: scene.program.bounds,
@@ -200,6 +212,17 @@ impl HullStages {
         scene: &CompiledScene,
         settings: &VolumeSettings,
     ) -> Result<Arc<HullMesh>, HullError> {
+        self.volume_cancellable(scene, settings, &|| false)
+    }
+
+    /// [`HullStages::volume`], giving up with [`HullError::Cancelled`] soon after `cancelled`
+    /// says so while the undeformed hull is built.
+    pub fn volume_cancellable(
+        &mut self,
+        scene: &CompiledScene,
+        settings: &VolumeSettings,
+        cancelled: Cancelled<'_>,
+    ) -> Result<Arc<HullMesh>, HullError> {
         let curve = &self.curve;
         let undeformed_key = key_of(|h| {
             scene.keys.undeformed.hash(h);
@@ -207,9 +230,11 @@ impl HullStages {
             // Debug text of f32 round-trips exactly: equal text, equal settings.
             format!("{settings:?}").hash(h);
         });
+        let builds = &mut self.builds;
         let undeformed = cached(&mut self.volume_undeformed, undeformed_key, || {
-            self.builds.undeformed += 1;
-            undeformed_volume_hull(&scene.program, curve, settings)
+            let hull = undeformed_volume_hull(&scene.program, curve, settings, cancelled)?;
+            builds.undeformed += 1;
+            Ok(hull)
         })?;
         let (_, deformed) = deformed_stage(
             &mut self.volume_deformed,

@@ -52,7 +52,12 @@ fn frame_after(
 #[test]
 fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
     let mut scene = twisted_creature(48);
-    let mut hulls = HullStages::new(CurveOptions::default());
+    // Subdivision for the view is off by default; on, it is the one stage an orbit rebuilds.
+    let curve = CurveOptions {
+        subdivision_px: 1.0,
+        ..CurveOptions::default()
+    };
+    let mut hulls = HullStages::new(curve.clone());
     let mut view = Viewport::of_scene(&scene, nlst());
     frame_after(&scene, &mut hulls, &view);
     assert_eq!(
@@ -77,7 +82,7 @@ fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
         "an orbit rebuilds only the view's subdivision"
     );
     scene.camera = view.camera;
-    let fresh = render_scene(&scene, nlst(), &CurveOptions::default(), &[], &|_| {}).unwrap();
+    let fresh = render_scene(&scene, nlst(), &curve, &[], &|_| {}).unwrap();
     assert!(
         same_pixels(&live.render, &fresh.render),
         "cached stages changed the frame"
@@ -85,13 +90,9 @@ fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
 }
 
 #[test]
-fn without_subdivision_an_orbit_builds_nothing() {
+fn by_default_an_orbit_builds_nothing() {
     let scene = twisted_creature(32);
-    let curve = CurveOptions {
-        subdivision_px: 0.0,
-        ..CurveOptions::default()
-    };
-    let mut hulls = HullStages::new(curve);
+    let mut hulls = HullStages::new(CurveOptions::default());
     let mut view = Viewport::of_scene(&scene, nlst());
     frame_after(&scene, &mut hulls, &view);
     view.camera.eye += Vec3::new(0.5, 0.2, 0.0);
@@ -257,4 +258,44 @@ fn a_drag_keeps_the_undeformed_hull_while_it_provably_encloses_the_shape() {
         rebuilt + 1,
         "rebuilt once reuse is off"
     );
+}
+
+#[test]
+fn a_cancelled_hull_build_stops_early_and_caches_nothing() {
+    let mut scene = twisted_creature(16);
+    // A fine hull: its build dominates the frame.
+    scene.render.hull_resolution = Some(160);
+    let compiled = CompiledScene::new(&scene, &[]).unwrap();
+    let view = Viewport::of_scene(&scene, nlst());
+    let mut hulls = HullStages::new(CurveOptions::for_scene(&scene));
+    // Cancelled while the grid is sampled: after its third question.
+    let asked = std::sync::atomic::AtomicU32::new(0);
+    let cancel_mid_build = || asked.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= 3;
+    let started = Instant::now();
+    let result = hulls.curved_cancellable(&compiled, &view, &cancel_mid_build);
+    let cancelled_in = started.elapsed();
+    assert!(
+        matches!(result, Err(crate::hull::HullError::Cancelled)),
+        "{result:?}"
+    );
+    assert_eq!(
+        hulls.builds(),
+        HullBuilds::default(),
+        "nothing was built or cached"
+    );
+    let started = Instant::now();
+    hulls.curved(&compiled, &view).unwrap();
+    let built_in = started.elapsed();
+    assert_eq!(hulls.builds().undeformed, 1);
+    assert!(
+        cancelled_in * 4 < built_in,
+        "the cancelled build took {cancelled_in:?}, a full one {built_in:?}"
+    );
+    // Through the tracer, a cancelled frame's hull error is a cancellation.
+    let mut fresh = HullStages::new(CurveOptions::for_scene(&scene));
+    let token = CancelToken::new();
+    token.cancel();
+    let control = RenderControl::silent().cancelled_by(&token);
+    let result = CpuTracer.trace(&compiled, &mut fresh, &view, &control);
+    assert!(matches!(result, Err(TraceError::Cancelled)), "{result:?}");
 }

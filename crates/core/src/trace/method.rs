@@ -17,7 +17,8 @@ use crate::brush::CsgOp;
 use crate::camera::Camera;
 use crate::deform::{Deformer, DeformerStack, SharedWeights, StackError};
 use crate::hull::{
-    HullError, HullSettings, SubdivisionCriterion, build_hull, extract_isosurface, subdivide,
+    Cancelled, HullError, HullSettings, SubdivisionCriterion, build_hull_cancellable,
+    extract_isosurface_cancellable, subdivide,
 };
 use crate::image::Render;
 use crate::ir::CompileError;
@@ -74,6 +75,8 @@ pub struct CurveOptions {
     /// Hull resolution and offset margin.
     pub hull: HullSettings,
     /// Subdivide hull triangles whose linearization error exceeds this many pixels (0: never).
+    /// Off by default: with the Newton start refinement, subdividing changed no error on any
+    /// benchmark scene (measured in `docs/nlst.md`), and off, a camera move rebuilds no hull.
     pub subdivision_px: f32,
     /// Most subdivision levels.
     pub subdivision_levels: u32,
@@ -83,7 +86,7 @@ impl Default for CurveOptions {
     fn default() -> Self {
         Self {
             hull: HullSettings::default(),
-            subdivision_px: 1.0,
+            subdivision_px: 0.0,
             subdivision_levels: 4,
         }
     }
@@ -214,7 +217,9 @@ pub(crate) fn trace_on_cpu(
                 Method::Nlst(settings) => CurveMethod::Nlst(settings),
                 _ => unreachable!("matched above"),
             };
-            let (hull, before) = hulls.curved(scene, view).map_err(RenderError::from)?;
+            let (hull, before) = hulls
+                .curved_cancellable(scene, view, &|| control.cancelled())
+                .map_err(hull_error)?;
             out.triangles_before_subdivision = before;
             let (render, stats) = render_curved(
                 &job,
@@ -231,7 +236,9 @@ pub(crate) fn trace_on_cpu(
             out.start_error = Some(stats.start_error);
         }
         Method::Volume(settings) => {
-            let hull = hulls.volume(scene, &settings).map_err(RenderError::from)?;
+            let hull = hulls
+                .volume_cancellable(scene, &settings, &|| control.cancelled())
+                .map_err(hull_error)?;
             out.triangles = hull.triangle_count() as u64;
             out.triangles_before_subdivision = out.triangles;
             out.render = render_volume(&job, stack, &hull, &settings, control);
@@ -259,21 +266,36 @@ pub(crate) fn trace_on_cpu(
     Ok(out)
 }
 
+/// A hull error as a trace error: a cancelled build cancels the frame.
+fn hull_error(error: HullError) -> TraceError {
+    match error {
+        HullError::Cancelled => TraceError::Cancelled,
+        other => RenderError::from(other).into(),
+    }
+}
+
 /// The undeformed hull of the curved-ray methods: the offset hull of `program`, grown by the
 /// deformed-space edits' blend reach. [`HullStages::curved`] deforms it and subdivides it for the
 /// view; the CPU and GPU tracers both draw that hull.
+/// `cancelled` is asked while the grid is sampled ([`crate::hull::build_hull_cancellable`]).
 pub fn undeformed_curved_hull(
     scene: &Scene,
     program: &crate::ir::Program,
     settings: &HullSettings,
+    cancelled: Cancelled<'_>,
 ) -> Result<crate::hull::HullMesh, HullError> {
-    let hull = build_hull(program, settings)?;
+    let hull = build_hull_cancellable(program, settings, cancelled)?;
     let reach = edit_blend_reach(scene);
     if reach > 0.0 {
         // Outside a hull at offset δ + reach, S > 1.25·k for every smoothly unioned edit, so no
         // blend of an edit with the shape reaches past it: there the edits alone give the
         // surface (see `nlst::render_curved`).
-        return extract_isosurface(program, settings.resolution, hull.offset + reach);
+        return extract_isosurface_cancellable(
+            program,
+            settings.resolution,
+            hull.offset + reach,
+            cancelled,
+        );
     }
     Ok(hull)
 }
@@ -308,13 +330,15 @@ pub fn undeformed_volume_hull(
     program: &crate::ir::Program,
     curve: &CurveOptions,
     settings: &VolumeSettings,
+    cancelled: Cancelled<'_>,
 ) -> Result<crate::hull::HullMesh, HullError> {
-    let hull = build_hull(program, &curve.hull)?;
+    let hull = build_hull_cancellable(program, &curve.hull, cancelled)?;
     if !settings.fits_hull(&hull) {
-        return extract_isosurface(
+        return extract_isosurface_cancellable(
             program,
             curve.hull.resolution,
             hull.offset.max(0.5 * settings.edge) * 1.05,
+            cancelled,
         );
     }
     Ok(hull)
