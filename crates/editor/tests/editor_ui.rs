@@ -384,3 +384,46 @@ fn snapshot_of_a_selected_brush() {
     h.run();
     snapshot(&mut h, "selected_brush");
 }
+
+/// A primary click at `pos`: move, press, release.
+fn click_at(h: &mut Harness<'_, SinewApp>, pos: Pos2) {
+    h.event(egui::Event::PointerMoved(pos));
+    h.run();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        });
+        h.run();
+    }
+}
+
+#[test]
+fn a_click_in_the_viewport_selects_the_brush_under_it() {
+    let mut h = default_harness();
+    // The viewport spans the window between the panels; the creature's body and near hind
+    // thigh sit at its centre (see the selected_brush snapshot), sky near its top. The unit
+    // tests of app::pick check the geometry exactly; this checks the click reaches it.
+    h.get_by_role_and_label(Role::Button, "head").click();
+    h.run();
+    click_at(&mut h, Pos2::new(420.0, 290.0));
+    let picked = h
+        .state()
+        .state()
+        .selection
+        .clone()
+        .expect("a brush was picked");
+    let name = &scene(&h).brushes[picked.last()].name;
+    assert!(
+        ["body", "belly", "hind thigh left"].contains(&name.as_str()),
+        "the click picked {name}"
+    );
+    click_at(&mut h, Pos2::new(420.0, 60.0));
+    assert_eq!(
+        h.state().state().selection,
+        None,
+        "a click on the sky deselects"
+    );
+}

@@ -20,6 +20,7 @@ mod history;
 mod menu_bar;
 mod orbit;
 mod outliner;
+mod pick;
 mod project;
 mod properties;
 mod render_worker;
@@ -223,7 +224,12 @@ impl eframe::App for SinewApp {
                 });
         }
         egui::CentralPanel::no_frame().show(ui, |ui| {
-            viewport::viewport_ui(ui, &mut self.runtime.viewport, &mut self.state);
+            actions.extend(viewport::viewport_ui(
+                ui,
+                &mut self.runtime.viewport,
+                &self.project.scene,
+                &mut self.state,
+            ));
         });
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);

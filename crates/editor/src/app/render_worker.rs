@@ -286,7 +286,7 @@ pub fn levels(width: u32, height: u32) -> Vec<u32> {
 
 /// Whether the scene's deformers leave every point in place (none, or skins at rest), so the
 /// plain sphere tracer draws it exactly and no skin weights are needed.
-fn moves_nothing(scene: &Scene) -> bool {
+pub(super) fn moves_nothing(scene: &Scene) -> bool {
     scene.deformers.iter().all(|d| match d {
         Deformer::Skin(skin) => skin.is_at_rest(),
         _ => false,

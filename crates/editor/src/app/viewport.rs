@@ -3,8 +3,10 @@
 //! Middle drag orbits, Shift+middle drag pans, Ctrl+middle drag and the wheel zoom; Alt+left drag
 //! stands in for the middle button on a trackpad (with Shift to pan).
 
+use super::actions::Action;
 use super::brush_path::visible_scene;
 use super::editor_state::EditorState;
+use super::pick::pick;
 use super::render_worker::{RenderRequest, RenderWorker, RenderedFrame, WorkerEvent};
 use eframe::egui;
 use sinew_core::camera::Camera;
@@ -189,8 +191,14 @@ pub fn fit_width(mut camera: Camera, width: u32, height: u32) -> Camera {
     camera
 }
 
-/// Draws the viewport and moves the camera by the pointer.
-pub fn viewport_ui(ui: &mut egui::Ui, runtime: &mut ViewportRuntime, state: &mut EditorState) {
+/// Draws the viewport and moves the camera by the pointer; a click selects the brush under it
+/// (or nothing, on the background).
+pub fn viewport_ui(
+    ui: &mut egui::Ui,
+    runtime: &mut ViewportRuntime,
+    scene: &Scene,
+    state: &mut EditorState,
+) -> Option<Action> {
     let (rect, response) =
         ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
     let ppp = ui.ctx().pixels_per_point();
@@ -199,6 +207,29 @@ pub fn viewport_ui(ui: &mut egui::Ui, runtime: &mut ViewportRuntime, state: &mut
         (rect.height() * ppp).round().max(0.0) as u32,
     ];
     navigate(ui, &response, rect, state);
+    let mut action = None;
+    let alt = ui.input(|i| i.modifiers.alt);
+    if let Some(pos) = response
+        .clicked()
+        .then(|| response.interact_pointer_pos())
+        .flatten()
+        .filter(|_| !alt)
+    {
+        let [w, h] = runtime.size_px;
+        let px = (pos - rect.min) * ppp;
+        let pixel = (
+            (px.x.max(0.0) as u32).min(w.saturating_sub(1)),
+            (px.y.max(0.0) as u32).min(h.saturating_sub(1)),
+        );
+        let camera = fit_width(state.camera.camera(), w, h);
+        action = Some(Action::Select(pick(
+            scene,
+            &state.hidden,
+            &camera,
+            (w, h),
+            pixel,
+        )));
+    }
 
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
@@ -220,6 +251,7 @@ pub fn viewport_ui(ui: &mut egui::Ui, runtime: &mut ViewportRuntime, state: &mut
         egui::Color32::from_gray(230),
     );
     axes_ui(&painter, rect, &state.camera.camera());
+    action
 }
 
 /// Orbit, pan and zoom from this frame's pointer input over the viewport.
