@@ -81,22 +81,25 @@ impl Scene {
         };
         de.end()
             .map_err(|e| syntax(de.span_error(e), String::new()))?;
-        scene
-            .validate(&FieldPath::root())
-            .map_err(|error| SceneError::Invalid {
-                file: file.to_owned(),
-                error,
-            })?;
-        // Compile-time rules (overlapping repeats, nesting depth) are part of validity too.
-        let invalid = |e| match e {
-            crate::ir::CompileError::Invalid(error) => SceneError::Invalid {
-                file: file.to_owned(),
-                error,
-            },
-        };
-        scene.compile().map_err(invalid)?;
-        scene.compile_edits().map_err(invalid)?;
+        scene.check().map_err(|error| SceneError::Invalid {
+            file: file.to_owned(),
+            error,
+        })?;
         Ok(scene)
+    }
+
+    /// Checks the scene by the rules loading applies after parsing: every field's own checks,
+    /// then the rules of the whole that compiling enforces (overlapping repeats, nesting depth).
+    /// The error names the field path, e.g. `brushes[3].shape.radius`. An editor runs it on an
+    /// edited scene before the edit enters the project.
+    pub fn check(&self) -> Result<(), ValidationError> {
+        let invalid = |e| match e {
+            crate::ir::CompileError::Invalid(error) => error,
+        };
+        self.validate(&FieldPath::root())?;
+        self.compile().map_err(invalid)?;
+        self.compile_edits().map_err(invalid)?;
+        Ok(())
     }
 
     /// Reads, parses and validates the scene file at `path`.

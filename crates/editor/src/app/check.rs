@@ -2,21 +2,12 @@
 
 use super::brush_path::{BrushPath, brush_mut};
 use sinew_core::brush::Brush;
-use sinew_core::ir::CompileError;
 use sinew_core::scene::Scene;
-use sinew_core::validate::{FieldPath, Validate, ValidationError};
+use sinew_core::validate::ValidationError;
 
-/// Checks `scene` with the same rules [`Scene::from_ron`] applies after parsing: every field's
-/// own checks, then the rules of the whole that compiling enforces (overlapping repeats, nesting
-/// depth). The error names the field path, e.g. `brushes[3].shape.radius`.
+/// Checks `scene` with the rules [`Scene::from_ron`] applies after parsing ([`Scene::check`]).
 pub fn check(scene: &Scene) -> Result<(), ValidationError> {
-    let compile = |e: CompileError| match e {
-        CompileError::Invalid(error) => error,
-    };
-    scene.validate(&FieldPath::root())?;
-    scene.compile().map_err(compile)?;
-    scene.compile_edits().map_err(compile)?;
-    Ok(())
+    scene.check()
 }
 
 /// Puts `candidate` at `path` when the scene with it passes [`check`]; otherwise leaves `scene`
