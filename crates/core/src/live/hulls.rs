@@ -127,16 +127,15 @@ impl HullStages {
             scene.keys.undeformed.hash(h);
             hash_hull_settings(curve, h);
         });
-        let keep = match &self.undeformed {
-            Some(stage) if stage.key == undeformed_key => true,
-            Some(_) if self.reuse_enclosing && self.still_encloses(scene) => {
-                self.reuses += 1;
-                true
-            }
-            _ => false,
-        };
+        let kept = self.reuse_enclosing
+            && self
+                .undeformed
+                .as_ref()
+                .is_some_and(|s| s.key != undeformed_key)
+            && self.still_encloses(scene);
+        self.reuses += u32::from(kept);
         let undeformed = match &self.undeformed {
-            Some(stage) if keep => stage.clone(),
+            Some(stage) if stage.key == undeformed_key || kept => stage.clone(),
             _ => {
                 let hull =
                     undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull, cancelled)?;
