@@ -25,6 +25,7 @@ fn chain(points: &[Vec3]) -> Skin {
                 ..Pose::default()
             };
             Joint {
+                id: Default::default(),
                 name: format!("j{i}"),
                 parent: i.checked_sub(1).map(|p| p as u32),
                 rest: pose,
@@ -136,6 +137,7 @@ fn bench(c: &mut Criterion) {
                 ..Pose::default()
             };
             Joint {
+                id: Default::default(),
                 name: format!("j{i}"),
                 parent: i.checked_sub(1).map(|p| p as u32),
                 rest: pose,

@@ -28,6 +28,7 @@ fn points() -> Vec<Vec3> {
 
 fn twist() -> Deformer {
     Deformer::Twist(Twist {
+        id: Default::default(),
         origin: Vec3::ZERO,
         axis: Vec3::Y,
         rate: 0.8,
@@ -64,6 +65,7 @@ fn ffd(n: u32) -> Deformer {
 fn skin(mode: SkinMode) -> (Deformer, SharedWeights) {
     let joints = (0..4u32)
         .map(|i| Joint {
+            id: Default::default(),
             name: format!("joint {i}"),
             parent: i.checked_sub(1),
             rest: Pose {

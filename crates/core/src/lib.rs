@@ -17,6 +17,7 @@ pub mod deform;
 pub mod eval;
 pub mod gltf;
 pub mod hull;
+pub mod id;
 pub mod image;
 pub mod ir;
 pub mod live;

@@ -37,6 +37,7 @@ fn scenes() -> Vec<(&'static str, Scene, Vec<SharedWeights>)> {
     creature.deformers.clear();
     let mut twisted = creature.clone();
     twisted.deformers = vec![Deformer::Twist(Twist {
+        id: Default::default(),
         origin: Vec3::ZERO,
         axis: Vec3::X,
         rate: 0.6,

@@ -233,6 +233,7 @@ fn kelvinlet_cases() -> Vec<Case> {
     for (brush_name, brush) in &brushes {
         for (falloff_name, falloff, poisson_ratio, normalization) in &falloffs {
             let kelvinlet = Kelvinlet {
+                id: Default::default(),
                 centre,
                 brush: brush.clone(),
                 radius: 0.6,
@@ -282,6 +283,7 @@ fn ffd_case(name: &str, ffd: Ffd) -> Case {
 
 fn sample_twist() -> Twist {
     Twist {
+        id: Default::default(),
         origin: Vec3::new(0.2, -0.1, 0.3),
         axis: Vec3::new(0.3, 1.0, -0.2),
         rate: 1.7,
@@ -290,6 +292,7 @@ fn sample_twist() -> Twist {
 
 fn sample_bend() -> Bend {
     Bend {
+        id: Default::default(),
         origin: Vec3::new(0.1, -0.2, 0.0),
         axis: Vec3::new(0.2, 1.0, 0.1),
         towards: Vec3::new(0.3, 0.1, 1.0),
@@ -400,6 +403,7 @@ fn skin_case(mode: SkinMode) -> Case {
                 rotation: Quat::IDENTITY,
             };
             Joint {
+                id: Default::default(),
                 name: format!("j{i}"),
                 parent: i.checked_sub(1),
                 rest,

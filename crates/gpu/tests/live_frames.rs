@@ -27,6 +27,7 @@ fn shared() -> (&'static GpuRenderer<'static>, MutexGuard<'static, ()>) {
 fn twisted(size: u32) -> Scene {
     let mut scene = Scene::default_scene();
     scene.deformers = vec![Deformer::Twist(Twist {
+        id: Default::default(),
         origin: Vec3::new(0.0, 0.8, 0.0),
         axis: Vec3::X,
         rate: 0.3,

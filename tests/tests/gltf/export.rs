@@ -401,6 +401,7 @@ fn several_root_joints_share_one_skeleton_node() {
         unreachable!()
     };
     skin.joints.push(sinew_core::deform::Joint {
+        id: Default::default(),
         name: "loose".into(),
         parent: None,
         rest: sinew_core::deform::Pose {

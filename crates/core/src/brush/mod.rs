@@ -4,12 +4,11 @@
 //! `sdf` holds the distance functions, `shape` the primitive parameters, and [`Brush`] the rest.
 //! Brushes compile into a flat [`crate::ir::Program`]; nothing here is evaluated directly.
 
-mod id;
 mod sdf;
 mod shape;
 mod transform;
 
-pub use id::BrushId;
+pub use crate::id::BrushId;
 pub use sdf::{
     box_distance, capsule_distance, cone_distance, cylinder_distance, ellipsoid_distance,
     rounded_box_distance, sphere_distance, torus_distance,

@@ -5,6 +5,7 @@ use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::{Deform, Evaluation, Support};
+use crate::id::{DeformerId, partial_eq_ignoring_id};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 /// Barr's (1984) bend: the spine (the line through `origin` along `axis`) curls towards `towards`
@@ -16,10 +17,13 @@ use crate::validate::{FieldPath, Validate, ValidationError};
 /// `Y = −S z + S / rate + C (y − ŷ)`, `Z = C z + (1 − C) / rate + S (y − ŷ)`, `X = x`.
 /// `det J = 1 − rate · z` inside the range, so space folds over beyond the bend's centre of
 /// curvature (`rate · z ≥ 1`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Bend {
+    /// Which deformer this is (runtime only: never saved, ignored by equality).
+    #[serde(skip)]
+    pub id: DeformerId,
     /// The point of the spine where the bend angle is zero.
     pub origin: Vec3,
     /// Direction of the spine; any nonzero length.
@@ -32,9 +36,18 @@ pub struct Bend {
     pub range: [f32; 2],
 }
 
+partial_eq_ignoring_id!(Bend {
+    origin,
+    axis,
+    towards,
+    rate,
+    range
+});
+
 impl Default for Bend {
     fn default() -> Self {
         Self {
+            id: DeformerId::fresh(),
             origin: Vec3::ZERO,
             axis: Vec3::Y,
             towards: Vec3::Z,
@@ -173,6 +186,7 @@ mod tests {
 
     fn sample() -> Bend {
         Bend {
+            id: Default::default(),
             origin: Vec3::new(0.1, -0.2, 0.0),
             axis: Vec3::new(0.2, 1.0, 0.1),
             towards: Vec3::new(0.0, 0.3, 1.0),

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Deform, Evaluation, Support};
 use crate::bounds::Aabb;
+use crate::id::{DeformerId, partial_eq_ignoring_id};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 /// Most control points a lattice may hold (a 100³ lattice), to keep a scene file's mistakes from
@@ -20,10 +21,13 @@ const MAX_POINTS: u64 = 1_000_000;
 /// Each control point sits at its rest position plus its offset. With every offset zero the
 /// lattice is the identity; outside the box space is never moved. Control points on the box's
 /// faces must stay at rest, so space cannot tear at the faces.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Ffd {
+    /// Which deformer this is (runtime only: never saved, ignored by equality).
+    #[serde(skip)]
+    pub id: DeformerId,
     /// Smallest corner of the lattice box.
     pub min: Vec3,
     /// Largest corner of the lattice box.
@@ -34,6 +38,13 @@ pub struct Ffd {
     /// (see [`Ffd::index`]).
     pub offsets: Vec<Vec3>,
 }
+
+partial_eq_ignoring_id!(Ffd {
+    min,
+    max,
+    resolution,
+    offsets
+});
 
 impl Default for Ffd {
     fn default() -> Self {
@@ -110,6 +121,7 @@ impl Ffd {
     pub fn at_rest(min: Vec3, max: Vec3, resolution: [u32; 3]) -> Self {
         let count = resolution.iter().map(|&n| n as usize).product();
         Self {
+            id: Default::default(),
             min,
             max,
             resolution,

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Deform, Evaluation, Support, outer};
 use crate::bounds::Aabb;
+use crate::id::{DeformerId, partial_eq_ignoring_id};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 /// Displacement (scene units) below which a Kelvinlet's far field counts as the identity when
@@ -91,10 +92,13 @@ pub enum Normalization {
 
 /// A regularized Kelvinlet brush: the elastic response of an infinite material to a force
 /// spread over a ball of radius `radius` about `centre`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Kelvinlet {
+    /// Which deformer this is (runtime only: never saved, ignored by equality).
+    #[serde(skip)]
+    pub id: DeformerId,
     /// Centre of the brush.
     pub centre: Vec3,
     /// What the brush does and how much.
@@ -111,9 +115,20 @@ pub struct Kelvinlet {
     pub normalization: Normalization,
 }
 
+partial_eq_ignoring_id!(Kelvinlet {
+    centre,
+    brush,
+    radius,
+    falloff,
+    shear_modulus,
+    poisson_ratio,
+    normalization
+});
+
 impl Default for Kelvinlet {
     fn default() -> Self {
         Self {
+            id: DeformerId::fresh(),
             centre: Vec3::ZERO,
             brush: KelvinletBrush::default(),
             radius: 1.0,

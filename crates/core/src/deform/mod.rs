@@ -30,6 +30,7 @@ use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::Aabb;
+use crate::id::{DeformerId, JointId};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 /// One deformation as the scene file holds it: a closed set of kinds with plain-data parameters,
@@ -50,6 +51,38 @@ pub enum Deformer {
     Ffd(Ffd),
     /// Linear blend or dual-quaternion skinning over a skeleton.
     Skin(Skin),
+}
+
+impl Deformer {
+    /// This deformer's identity.
+    pub fn id(&self) -> DeformerId {
+        match self {
+            Self::Twist(d) => d.id,
+            Self::Bend(d) => d.id,
+            Self::Kelvinlet(d) => d.id,
+            Self::Ffd(d) => d.id,
+            Self::Skin(d) => d.id,
+        }
+    }
+
+    /// This deformer with a fresh identity, and fresh ones for a skin's joints: a duplicate
+    /// that a selection or undo step can tell apart from the original.
+    pub fn with_fresh_ids(mut self) -> Self {
+        let id = match &mut self {
+            Self::Twist(d) => &mut d.id,
+            Self::Bend(d) => &mut d.id,
+            Self::Kelvinlet(d) => &mut d.id,
+            Self::Ffd(d) => &mut d.id,
+            Self::Skin(d) => {
+                for joint in &mut d.joints {
+                    joint.id = JointId::fresh();
+                }
+                &mut d.id
+            }
+        };
+        *id = DeformerId::fresh();
+        self
+    }
 }
 
 impl Validate for Deformer {

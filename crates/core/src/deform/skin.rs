@@ -8,6 +8,7 @@ use glam::{DMat3, DQuat, DVec3, Mat3, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::{Deform, Evaluation, Support, WeightField, outer};
+use crate::id::{DeformerId, JointId, partial_eq_ignoring_id};
 use crate::rig::{Clip, WeightSettings};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
@@ -34,9 +35,11 @@ impl Default for Pose {
 /// One joint of a skeleton, placed relative to its parent.
 ///
 /// In a scene file `posed` may be left out: the joint then stays at its rest transform.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 #[serde(from = "JointFile", into = "JointFile")]
 pub struct Joint {
+    /// Which joint this is (runtime only: never saved, ignored by equality).
+    pub id: JointId,
     /// The joint's name, unique within its skeleton; clips and glTF files name joints by it.
     pub name: String,
     /// Index of the parent joint, which must come earlier in the list; `None` for a root.
@@ -46,6 +49,13 @@ pub struct Joint {
     /// The joint's transform relative to its parent in the posed skeleton.
     pub posed: Pose,
 }
+
+partial_eq_ignoring_id!(Joint {
+    name,
+    parent,
+    rest,
+    posed
+});
 
 /// A [`Joint`] as the scene file spells it: `posed` is optional and defaults to `rest`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -80,6 +90,7 @@ mod implicit_some {
 impl From<JointFile> for Joint {
     fn from(f: JointFile) -> Self {
         Self {
+            id: JointId::fresh(),
             name: f.name,
             parent: f.parent,
             rest: f.rest,
@@ -113,10 +124,13 @@ pub enum SkinMode {
 
 /// A skeleton that deforms space: each joint carries the space near it from its rest transform
 /// to its posed transform.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Skin {
+    /// Which deformer this is (runtime only: never saved, ignored by equality).
+    #[serde(skip)]
+    pub id: DeformerId,
     /// The joints, parents before children.
     pub joints: Vec<Joint>,
     /// How the joints' transforms are blended.
@@ -127,6 +141,13 @@ pub struct Skin {
     #[serde(skip_serializing_if = "is_default")]
     pub weights: WeightSettings,
 }
+
+partial_eq_ignoring_id!(Skin {
+    joints,
+    mode,
+    clips,
+    weights
+});
 
 fn is_default(w: &WeightSettings) -> bool {
     *w == WeightSettings::default()

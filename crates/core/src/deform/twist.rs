@@ -4,6 +4,7 @@ use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
 use super::{Deform, Evaluation, Support, outer};
+use crate::id::{DeformerId, partial_eq_ignoring_id};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 /// Barr's (1984) twist: each point turns about an axis by an angle that grows linearly along it.
@@ -11,10 +12,13 @@ use crate::validate::{FieldPath, Validate, ValidationError};
 /// With `n` the unit axis, `r = x̂ − origin` and `z = r·n`, the point turns by `θ = rate · z`
 /// about `n` (right-handed): `D(x̂) = origin + R(n, θ) r`. Points in the plane through `origin`
 /// normal to the axis stay put. `det J = 1` everywhere: a twist keeps volume.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[serde(default)]
 pub struct Twist {
+    /// Which deformer this is (runtime only: never saved, ignored by equality).
+    #[serde(skip)]
+    pub id: DeformerId,
     /// A point on the axis; the twist angle is zero in the plane through it.
     pub origin: Vec3,
     /// Direction of the axis; any nonzero length.
@@ -23,9 +27,12 @@ pub struct Twist {
     pub rate: f32,
 }
 
+partial_eq_ignoring_id!(Twist { origin, axis, rate });
+
 impl Default for Twist {
     fn default() -> Self {
         Self {
+            id: DeformerId::fresh(),
             origin: Vec3::ZERO,
             axis: Vec3::Y,
             rate: 0.0,
@@ -87,6 +94,7 @@ mod tests {
 
     fn sample() -> Twist {
         Twist {
+            id: Default::default(),
             origin: Vec3::new(0.2, -0.1, 0.3),
             axis: Vec3::new(0.3, 1.0, -0.2),
             rate: 1.7,
@@ -123,6 +131,7 @@ mod tests {
     #[test]
     fn keeps_volume_and_turns_by_rate_times_height() {
         let twist = Twist {
+            id: Default::default(),
             origin: Vec3::ZERO,
             axis: Vec3::Z,
             rate: 0.5,

@@ -305,6 +305,7 @@ pub(super) fn read_skeleton(
                 posed
             };
             Joint {
+                id: Default::default(),
                 name: names[j].clone(),
                 parent: parent_of[j].map(|p| p as u32),
                 rest,

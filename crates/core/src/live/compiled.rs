@@ -1,7 +1,8 @@
 //! A scene compiled once for rendering, with the keys of the stages derived from it.
 
 use crate::brush::BrushId;
-use crate::deform::{DeformerStack, SharedWeights};
+use crate::deform::{Deformer, DeformerStack, SharedWeights};
+use crate::id::{DeformerId, JointId};
 use crate::ir::{BrushSpan, Program, compile_brushes_with_spans, compile_edits_with_spans};
 use crate::scene::Scene;
 use crate::trace::method::RenderError;
@@ -145,6 +146,29 @@ impl CompiledScene {
         Ok(update)
     }
 
+    /// Which layer of [`CompiledScene::stack`] deformer `id` is (the same index in the GPU's
+    /// encoded stack); `None` if no deformer has that identity.
+    pub fn deformer_layer(&self, id: DeformerId) -> Option<usize> {
+        self.scene.deformers.iter().position(|d| d.id() == id)
+    }
+
+    /// Which skin layer of [`CompiledScene::stack`] joint `id` belongs to, and its index among
+    /// that skin's joints; `None` if no joint has that identity.
+    pub fn joint(&self, id: JointId) -> Option<(usize, usize)> {
+        self.scene
+            .deformers
+            .iter()
+            .enumerate()
+            .find_map(|(layer, d)| match d {
+                Deformer::Skin(skin) => skin
+                    .joints
+                    .iter()
+                    .position(|j| j.id == id)
+                    .map(|joint| (layer, joint)),
+                _ => None,
+            })
+    }
+
     /// Where brush `id`'s constants sit, and in which program; `None` if no compiled brush
     /// has that identity.
     pub fn brush_constants(&self, id: BrushId) -> Option<(Field, Range<usize>)> {
@@ -202,8 +226,11 @@ fn undeformed_key(scene: &Scene, program: &Program) -> u64 {
 
 fn deformers_key(scene: &Scene, weights: &[SharedWeights]) -> u64 {
     key_of(|h| {
-        // Debug output of f32 round-trips exactly, so equal text means equal parameters.
-        format!("{:?}", scene.deformers).hash(h);
+        // RON of f32 round-trips exactly, so equal text means equal parameters; it leaves out
+        // the identities, so a reloaded scene keeps its deformed hull.
+        ron::to_string(&scene.deformers)
+            .expect("deformers are plain data that RON writes")
+            .hash(h);
         for w in weights {
             (std::sync::Arc::as_ptr(w) as *const () as usize).hash(h);
         }

@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 fn twisted_creature(size: u32) -> Scene {
     let mut scene = Scene::default_scene();
     scene.deformers = vec![Deformer::Twist(Twist {
+        id: Default::default(),
         origin: Vec3::new(0.0, 0.8, 0.0),
         axis: Vec3::X,
         rate: 0.35,

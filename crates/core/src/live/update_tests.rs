@@ -239,3 +239,51 @@ fn an_edit_changes_only_the_constants_in_its_brush_span() {
         );
     }
 }
+
+#[test]
+fn deformer_and_joint_ids_follow_their_things_through_a_reorder_and_an_update() {
+    let (scene, weights) = every_kind();
+    let mut live = CompiledScene::new(&scene, &weights).unwrap();
+    let kelvinlet = scene.deformers[1].id();
+    let ffd = scene.deformers[2].id();
+    let Deformer::Skin(skin) = &scene.deformers[0] else {
+        unreachable!("every_kind starts with the skin")
+    };
+    let joint = skin.joints[3].id;
+    assert_eq!(live.deformer_layer(kelvinlet), Some(1));
+    assert_eq!(live.joint(joint), Some((0, 3)));
+
+    // Reordering keeps each identity on its deformer, and the compiled scene follows.
+    let mut reordered = scene.clone();
+    reordered.deformers.swap(1, 2);
+    live.update(&reordered, &weights).unwrap();
+    assert_eq!(live.deformer_layer(kelvinlet), Some(2));
+    assert_eq!(live.deformer_layer(ffd), Some(1));
+    assert_eq!(live.joint(joint), Some((0, 3)));
+    assert!(matches!(live.scene.deformers[2], Deformer::Kelvinlet(_)));
+
+    // A duplicate gets fresh identities; nothing of the original's is found in it.
+    let copy = reordered.deformers[0].clone().with_fresh_ids();
+    let Deformer::Skin(copied) = &copy else {
+        unreachable!()
+    };
+    assert_ne!(copy.id(), reordered.deformers[0].id());
+    assert!(copied.joints.iter().all(|j| live.joint(j.id).is_none()));
+    assert_eq!(
+        copy, reordered.deformers[0],
+        "identities do not count in equality"
+    );
+}
+
+#[test]
+fn a_reloaded_scene_has_new_ids_but_equal_content_and_keys() {
+    let (scene, weights) = every_kind();
+    let reloaded = Scene::from_ron(&scene.to_ron().unwrap(), "<reloaded>").unwrap();
+    assert_ne!(reloaded.deformers[1].id(), scene.deformers[1].id());
+    assert_eq!(reloaded, scene);
+    let (a, b) = (
+        CompiledScene::new(&scene, &weights).unwrap(),
+        CompiledScene::new(&reloaded, &weights).unwrap(),
+    );
+    assert_eq!(a.keys, b.keys, "identities must not change a stage key");
+}

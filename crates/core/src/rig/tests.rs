@@ -21,6 +21,7 @@ fn chain(points: &[Vec3]) -> Skin {
         .iter()
         .enumerate()
         .map(|(i, &p)| Joint {
+            id: Default::default(),
             name: format!("j{i}"),
             parent: i.checked_sub(1).map(|p| p as u32),
             rest: Pose {

@@ -4,6 +4,8 @@
 //! [`Scene::save`] writes atomically; [`Scene::compile`] turns the brushes into a flat program.
 
 mod file;
+mod preserve;
+mod ron_tree;
 mod settings;
 
 pub use file::SceneError;

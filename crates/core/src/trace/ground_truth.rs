@@ -516,6 +516,7 @@ mod tests {
 
     fn twist() -> Twist {
         Twist {
+            id: Default::default(),
             origin: Vec3::ZERO,
             axis: Vec3::Y,
             rate: 1.2,

@@ -51,6 +51,7 @@ fn all_brushes() -> Vec<Kelvinlet> {
                 (-0.4, Normalization::Physical),
             ] {
                 out.push(Kelvinlet {
+                    id: Default::default(),
                     centre: Vec3::new(0.1, 0.2, -0.3),
                     brush: brush.clone(),
                     radius: 0.6,

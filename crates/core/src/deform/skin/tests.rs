@@ -8,6 +8,7 @@ use crate::deform::testing::{Rng, STEP, TOLERANCE, check_jacobian};
 /// y = 2 (rest transforms are relative to the parent).
 fn arm(mode: SkinMode) -> Skin {
     let joint = |name: &str, parent: Option<u32>, y: f32| Joint {
+        id: Default::default(),
         name: name.to_owned(),
         parent,
         rest: Pose {

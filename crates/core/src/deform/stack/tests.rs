@@ -29,11 +29,13 @@ fn grid() -> GridWeights {
 fn random_deformer(rng: &mut Rng) -> Deformer {
     match (rng.range(0.0, 5.0) as u32).min(4) {
         0 => Deformer::Twist(Twist {
+            id: Default::default(),
             origin: rng.cube(0.5),
             axis: rng.unit(),
             rate: rng.range(-0.8, 0.8),
         }),
         1 => Deformer::Bend(Bend {
+            id: Default::default(),
             origin: rng.cube(0.5),
             axis: rng.unit(),
             towards: rng.unit(),
@@ -108,6 +110,7 @@ fn random_deformer(rng: &mut Rng) -> Deformer {
             };
             let joints = (0..3)
                 .map(|i| Joint {
+                    id: Default::default(),
                     name: format!("j{i}"),
                     parent: if i == 0 { None } else { Some(i - 1) },
                     rest: Pose {

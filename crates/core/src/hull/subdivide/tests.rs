@@ -32,6 +32,7 @@ fn bar() -> HullMesh {
 /// A twist of `degrees` over the bar's length of 4, about its axis.
 fn twist(degrees: f32) -> Twist {
     Twist {
+        id: Default::default(),
         origin: Vec3::ZERO,
         axis: Vec3::X,
         rate: degrees.to_radians() / 4.0,

@@ -21,6 +21,7 @@ fn bar() -> Program {
 /// 180° of turn over the bar's length 4, about its long axis.
 fn half_turn(rate: f32) -> Twist {
     Twist {
+        id: Default::default(),
         origin: Vec3::ZERO,
         axis: Vec3::X,
         rate,

@@ -75,6 +75,7 @@ fn rust_structs_match_the_wgsl_layout() {
 #[test]
 fn encoding_lays_out_headers_and_parameters() {
     let twist = Twist {
+        id: Default::default(),
         origin: Vec3::new(1.0, 2.0, 3.0),
         axis: Vec3::new(0.0, 2.0, 0.0),
         rate: 0.5,
