@@ -236,8 +236,8 @@ fn a_moved_brush_rebuilds_no_pipeline() {
     let before = renderer.render(&scene, gpu, &curve, &[]).unwrap();
     let built = renderer.pipelines_built();
     assert_eq!(
-        built, 4,
-        "the first nlst frame builds the curved trace and shading passes"
+        built, 5,
+        "the first nlst frame builds the hull deformation, curved trace and shading passes"
     );
     // A numbers-only change: the first brush grows.
     let brush = &mut scene.brushes[0];

@@ -216,3 +216,83 @@ fn frames_on_a_lost_device_fail_with_device_lost() {
         "{message}"
     );
 }
+
+/// Largest distance between the GPU's deformed hull vertices and the CPU's `HullMesh::deform`
+/// of the same undeformed hull, relative to `1 + |x|`.
+fn hull_deformation_error(
+    renderer: &GpuRenderer<'_>,
+    hulls: &mut HullStages,
+    live: &CompiledScene,
+) -> f32 {
+    let undeformed = hulls
+        .undeformed_curved_cancellable(live, &|| false)
+        .unwrap();
+    let mut cpu = (*undeformed).clone();
+    cpu.deform(&live.stack);
+    let gpu = renderer.hull_vertices().unwrap();
+    assert_eq!(
+        gpu.len(),
+        cpu.deformed.len(),
+        "one GPU vertex per hull vertex"
+    );
+    gpu.iter()
+        .zip(cpu.deformed.iter().zip(&cpu.undeformed))
+        .map(|((gd, gu), (cd, cu))| {
+            assert_eq!(gu, cu, "the undeformed positions are uploaded as they are");
+            (*gd - *cd).length() / (1.0 + cd.length())
+        })
+        .fold(0.0, f32::max)
+}
+
+/// The tolerance of `deform_parity.rs` (f32 evaluation of the same formulas on both sides;
+/// justified there): a wrong layer, parameter or formula moves vertices by 1e-2 or more.
+const DEFORM_TOLERANCE: f32 = 1e-4;
+
+#[test]
+fn the_gpu_deforms_the_hull_the_cpu_builds_once_and_matches_the_cpu() {
+    let (renderer, _lock) = shared();
+    let mut scene = twisted(24);
+    let mut live = CompiledScene::new(&scene, &[]).unwrap();
+    let mut view = Viewport::of_scene(&scene, nlst());
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let passes = renderer.hull_deformations();
+    renderer.render_view(&live, &mut hulls, &view).unwrap();
+    assert_eq!(
+        renderer.hull_deformations(),
+        passes + 1,
+        "the first frame deforms"
+    );
+    assert_eq!(hulls.builds().undeformed, 1);
+    assert_eq!(hulls.builds().deformed, 0, "the CPU deformed no hull");
+    let error = hull_deformation_error(renderer, &mut hulls, &live);
+    assert!(error <= DEFORM_TOLERANCE, "first frame: error {error}");
+
+    // An orbit deforms nothing again.
+    view.camera.eye += Vec3::new(0.3, 0.1, 0.0);
+    renderer.render_view(&live, &mut hulls, &view).unwrap();
+    assert_eq!(
+        renderer.hull_deformations(),
+        passes + 1,
+        "an orbit deformed"
+    );
+
+    // A deformer edit deforms the kept undeformed hull on the GPU.
+    let Deformer::Twist(twist) = &mut scene.deformers[0] else {
+        unreachable!()
+    };
+    twist.rate += 0.2;
+    live.update(&scene, &[]).unwrap();
+    renderer.render_view(&live, &mut hulls, &view).unwrap();
+    assert_eq!(renderer.hull_deformations(), passes + 2);
+    assert_eq!(hulls.builds().undeformed, 1, "a deformer edit built a hull");
+    assert_eq!(hulls.builds().deformed, 0, "the CPU deformed a hull");
+    let error = hull_deformation_error(renderer, &mut hulls, &live);
+    assert!(error <= DEFORM_TOLERANCE, "after the edit: error {error}");
+    let moved = renderer
+        .hull_vertices()
+        .unwrap()
+        .iter()
+        .map(|(d, u)| (*d - *u).length())
+        .fold(0.0, f32::max);
+    assert!(moved > 0.1, "the twist moves the hull (by at most {moved})");
+}

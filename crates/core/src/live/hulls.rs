@@ -122,38 +122,8 @@ impl HullStages {
         view: &Viewport,
         cancelled: Cancelled<'_>,
     ) -> Result<(Arc<HullMesh>, u64), HullError> {
+        let undeformed = self.undeformed_curved_stage(scene, cancelled)?;
         let curve = &self.curve;
-        let undeformed_key = key_of(|h| {
-            scene.keys.undeformed.hash(h);
-            hash_hull_settings(curve, h);
-        });
-        let kept = self.reuse_enclosing
-            && self
-                .undeformed
-                .as_ref()
-                .is_some_and(|s| s.key != undeformed_key)
-            && self.still_encloses(scene);
-        self.reuses += u32::from(kept);
-        let undeformed = match &self.undeformed {
-            Some(stage) if stage.key == undeformed_key || kept => stage.clone(),
-            _ => {
-                let hull =
-                    undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull, cancelled)?;
-                self.builds.undeformed += 1;
-                self.built_from = scene.scene.deformed_brushes.is_empty().then(|| BuiltFrom {
-                    brushes: scene.scene.brushes.clone(),
-                    bounds: scene.program.bounds,
-                    lipschitz: scene.program.lipschitz,
-                    slack: hull.offset * curve.hull.margin / (1.0 + curve.hull.margin),
-                });
-                let stage = Stage {
-                    key: undeformed_key,
-                    hull: Arc::new(hull),
-                };
-                self.undeformed = Some(stage.clone());
-                stage
-            }
-        };
         let (deformed_key, deformed) =
             deformed_stage(&mut self.deformed, &mut self.builds, scene, &undeformed);
         let before = deformed.hull.triangle_count() as u64;
@@ -183,6 +153,63 @@ impl HullStages {
             ))
         })?;
         Ok((for_view.hull, before))
+    }
+
+    /// Whether the hull for a view is subdivided (camera-dependent subdivision is on): then
+    /// only [`HullStages::curved`] gives the hull to draw; otherwise the undeformed hull
+    /// deformed vertex by vertex is that hull, and a renderer may deform it itself.
+    pub fn subdivides(&self) -> bool {
+        self.curve.subdivides()
+    }
+
+    /// The undeformed curved hull — built, cached or kept while it still encloses the shape,
+    /// as [`HullStages::curved`] would — without deforming it: for a renderer that deforms the
+    /// vertices itself (the GPU). Its `deformed` vertices equal its undeformed ones.
+    pub fn undeformed_curved_cancellable(
+        &mut self,
+        scene: &CompiledScene,
+        cancelled: Cancelled<'_>,
+    ) -> Result<Arc<HullMesh>, HullError> {
+        Ok(self.undeformed_curved_stage(scene, cancelled)?.hull)
+    }
+
+    fn undeformed_curved_stage(
+        &mut self,
+        scene: &CompiledScene,
+        cancelled: Cancelled<'_>,
+    ) -> Result<Stage, HullError> {
+        let curve = &self.curve;
+        let undeformed_key = key_of(|h| {
+            scene.keys.undeformed.hash(h);
+            hash_hull_settings(curve, h);
+        });
+        let kept = self.reuse_enclosing
+            && self
+                .undeformed
+                .as_ref()
+                .is_some_and(|s| s.key != undeformed_key)
+            && self.still_encloses(scene);
+        self.reuses += u32::from(kept);
+        Ok(match &self.undeformed {
+            Some(stage) if stage.key == undeformed_key || kept => stage.clone(),
+            _ => {
+                let hull =
+                    undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull, cancelled)?;
+                self.builds.undeformed += 1;
+                self.built_from = scene.scene.deformed_brushes.is_empty().then(|| BuiltFrom {
+                    brushes: scene.scene.brushes.clone(),
+                    bounds: scene.program.bounds,
+                    lipschitz: scene.program.lipschitz,
+                    slack: hull.offset * curve.hull.margin / (1.0 + curve.hull.margin),
+                });
+                let stage = Stage {
+                    key: undeformed_key,
+                    hull: Arc::new(hull),
+                };
+                self.undeformed = Some(stage.clone());
+                stage
+            }
+        })
     }
 
     /// Whether the cached undeformed curved hull provably encloses `scene`'s shape: the new
@@ -222,6 +249,36 @@ impl HullStages {
         settings: &VolumeSettings,
         cancelled: Cancelled<'_>,
     ) -> Result<Arc<HullMesh>, HullError> {
+        let undeformed = self.undeformed_volume_stage(scene, settings, cancelled)?;
+        let (_, deformed) = deformed_stage(
+            &mut self.volume_deformed,
+            &mut self.builds,
+            scene,
+            &undeformed,
+        );
+        Ok(deformed.hull)
+    }
+
+    /// The undeformed hull volume mode marches inside, built or cached as
+    /// [`HullStages::volume`] would, without deforming it: for a renderer that deforms the
+    /// vertices itself (the GPU).
+    pub fn undeformed_volume_cancellable(
+        &mut self,
+        scene: &CompiledScene,
+        settings: &VolumeSettings,
+        cancelled: Cancelled<'_>,
+    ) -> Result<Arc<HullMesh>, HullError> {
+        Ok(self
+            .undeformed_volume_stage(scene, settings, cancelled)?
+            .hull)
+    }
+
+    fn undeformed_volume_stage(
+        &mut self,
+        scene: &CompiledScene,
+        settings: &VolumeSettings,
+        cancelled: Cancelled<'_>,
+    ) -> Result<Stage, HullError> {
         let curve = &self.curve;
         let undeformed_key = key_of(|h| {
             scene.keys.undeformed.hash(h);
@@ -230,18 +287,11 @@ impl HullStages {
             format!("{settings:?}").hash(h);
         });
         let builds = &mut self.builds;
-        let undeformed = cached(&mut self.volume_undeformed, undeformed_key, || {
+        cached(&mut self.volume_undeformed, undeformed_key, || {
             let hull = undeformed_volume_hull(&scene.program, curve, settings, cancelled)?;
             builds.undeformed += 1;
             Ok(hull)
-        })?;
-        let (_, deformed) = deformed_stage(
-            &mut self.volume_deformed,
-            &mut self.builds,
-            scene,
-            &undeformed,
-        );
-        Ok(deformed.hull)
+        })
     }
 }
 

@@ -2,8 +2,12 @@
 //! compute pass, matched to `sinew_core::trace::method::render_scene` on the CPU.
 //!
 //! A frame runs in one command buffer:
-//! 1. **Hull pass** ([`hull_pass`]): the hull the CPU builds for the curved-ray methods
-//!    ([`HullStages::curved`]: offset surface, deformed, subdivided) is drawn [`HULL_LAYERS`]
+//! 0. **Hull deformation** (`hull_deform`): the undeformed hull the CPU builds once per field
+//!    ([`HullStages::undeformed_curved_cancellable`]: the offset surface) is uploaded when it
+//!    changes, and its vertices are deformed on the GPU by the frame's deformer stack whenever
+//!    the deformers change. Where the hull is subdivided for the view (off by default), the CPU
+//!    deforms and subdivides it instead ([`HullStages::curved`]) and this pass does not run.
+//! 1. **Hull pass** ([`hull_pass`]): the deformed hull is drawn [`HULL_LAYERS`]
 //!    times for entries and as many for exits, depth-peeled, into an array texture holding per
 //!    pixel the ray distance t of each crossing and the interpolated undeformed point.
 //! 2. **Trace pass** (`nlst.wgsl`, `trace_curved`; `trace_undeformed` for plain sphere tracing):
@@ -24,6 +28,7 @@
 
 mod blit;
 mod frame;
+mod hull_deform;
 pub mod hull_pass;
 mod programs;
 mod resources;
@@ -39,6 +44,7 @@ pub use programs::PackedPrograms;
 use crate::compute::{ComputeModule, storage_entry};
 use crate::context::{GpuContext, GpuError};
 use crate::kernels::deform::{DeformEncoding, GpuLayer};
+use glam::Vec3;
 use resources::FrameResources;
 use sinew_core::deform::SharedWeights;
 use sinew_core::image::{Render, Termination};
@@ -173,6 +179,7 @@ impl Tracer for &GpuRenderer<'_> {
 pub struct GpuRenderer<'a> {
     context: &'a GpuContext,
     hull_pass: HullPass,
+    hull_deform: hull_deform::HullDeform,
     nlst: ComputeModule,
     trace_curved: OnceLock<wgpu::ComputePipeline>,
     trace_undeformed: OnceLock<wgpu::ComputePipeline>,
@@ -218,6 +225,7 @@ impl<'a> GpuRenderer<'a> {
         Ok(Self {
             context,
             hull_pass,
+            hull_deform: hull_deform::HullDeform::new(context)?,
             nlst,
             trace_curved: OnceLock::new(),
             trace_undeformed: OnceLock::new(),
@@ -229,8 +237,8 @@ impl<'a> GpuRenderer<'a> {
     }
 
     /// Pipelines built so far on this renderer's context ([`GpuContext::pipelines_built`]): the
-    /// two hull raster pipelines at creation, then each trace pass and the shading pass once, the
-    /// first time a frame uses it. A new scene, camera or parameter builds none.
+    /// two hull raster pipelines at creation, then the hull deformation pass, each trace pass
+    /// and the shading pass once, the first time a frame uses it. A new scene, camera or parameter builds none.
     pub fn pipelines_built(&self) -> u32 {
         self.context.pipelines_built()
     }
@@ -367,16 +375,28 @@ impl<'a> GpuRenderer<'a> {
         let started = Instant::now();
         let programs = PackedPrograms::new(scene.program.clone(), edits)?;
         let encoding = DeformEncoding::with_weights(deformers, weights)?;
-        let (hull, triangles_before) = match method {
-            KernelMethod::Undeformed => (None, 0),
+        // The hull to draw, and whether its vertices are still to be deformed here (always,
+        // but where the CPU subdivided it for the view).
+        let never = &|| false;
+        let (hull, triangles_before, deform_here) = match method {
+            KernelMethod::Undeformed => (None, 0, false),
             KernelMethod::Volume(settings) => {
-                let hull = hulls.volume(scene, &settings).map_err(RenderError::from)?;
+                let hull = hulls
+                    .undeformed_volume_cancellable(scene, &settings, never)
+                    .map_err(RenderError::from)?;
                 let count = hull.triangle_count() as u64;
-                (Some(hull), count)
+                (Some(hull), count, true)
+            }
+            _ if !hulls.subdivides() => {
+                let hull = hulls
+                    .undeformed_curved_cancellable(scene, never)
+                    .map_err(RenderError::from)?;
+                let count = hull.triangle_count() as u64;
+                (Some(hull), count, true)
             }
             _ => {
                 let (hull, before) = hulls.curved(scene, view).map_err(RenderError::from)?;
-                (Some(hull), before)
+                (Some(hull), before, false)
             }
         };
         let mut volume_data = match method {
@@ -416,6 +436,11 @@ impl<'a> GpuRenderer<'a> {
         let hull_time = started.elapsed();
 
         let passes = self.passes(method)?;
+        let deform_pipeline = if deform_here {
+            Some(self.hull_deform.pipeline(context)?)
+        } else {
+            None
+        };
         context.checked("recording a frame", || {
             let mut grown = res.layers_for(context, (w, h));
             let mut deform_layers = encoding.layers.clone();
@@ -451,6 +476,34 @@ impl<'a> GpuRenderer<'a> {
             if grown || res.bind_group.is_none() {
                 res.bind_group = Some(self.bind_group(res));
                 res.blit_bind_group = None;
+            }
+            let deform_with = scene.keys.deformers;
+            if let (Some(hull), Some(pipeline)) = (&hull, deform_pipeline)
+                && res.deformed_with != Some(deform_with)
+            {
+                let vertex_count = hull.undeformed.len() as u32;
+                res.hull_deform_params.write(
+                    context,
+                    bytemuck::bytes_of(&hull_deform::HullDeformParams::new(
+                        vertex_count,
+                        encoding.layers.len() as u32,
+                    )),
+                    &mut res.allocations,
+                );
+                self.hull_deform.record(
+                    context,
+                    pipeline,
+                    encoder,
+                    &hull_deform::HullDeformBuffers {
+                        params: res.hull_deform_params.buffer(),
+                        layers: res.deform_layers.buffer(),
+                        data: res.deform_data.buffer(),
+                        vertices: res.hull_vertices.buffer(),
+                    },
+                    vertex_count,
+                );
+                res.deformed_with = Some(deform_with);
+                res.hull_deformations += 1;
             }
             let layers = res
                 .layers
@@ -535,6 +588,49 @@ impl<'a> GpuRenderer<'a> {
     /// uploads two).
     pub fn allocations(&self) -> u32 {
         self.resources().allocations
+    }
+
+    /// Hull deformation passes recorded so far: one after each upload of an undeformed hull
+    /// and one after each change of the deformers; none for a camera move, and none where
+    /// the hull is subdivided for the view (the CPU deforms it then).
+    pub fn hull_deformations(&self) -> u32 {
+        self.resources().hull_deformations
+    }
+
+    /// The vertices of the hull last drawn, read back from the GPU: each one's deformed
+    /// position (as the hull deformation pass or the CPU left it) and its undeformed one. For
+    /// tests and debugging; it waits for the GPU.
+    pub fn hull_vertices(&self) -> Result<Vec<(Vec3, Vec3)>, GpuError> {
+        let context = self.context;
+        let mut resources = self.resources();
+        let res = &mut *resources;
+        let Some((hull, _)) = &res.hull else {
+            return Ok(Vec::new());
+        };
+        let bytes = hull.undeformed.len() as u64 * 24;
+        if bytes == 0 {
+            return Ok(Vec::new());
+        }
+        res.readback.reserve(context, bytes, &mut res.allocations);
+        let mut encoder = context
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("sinew hull vertices readback"),
+            });
+        encoder.copy_buffer_to_buffer(
+            res.hull_vertices.buffer(),
+            0,
+            res.readback.buffer(),
+            0,
+            bytes,
+        );
+        context.queue.submit([encoder.finish()]);
+        let raw = crate::compute::read_back(context, res.readback.buffer())?;
+        let floats: &[f32] = bytemuck::cast_slice(&raw[..bytes as usize]);
+        Ok(floats
+            .chunks_exact(6)
+            .map(|v| (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5])))
+            .collect())
     }
 
     fn resources(&self) -> std::sync::MutexGuard<'_, FrameResources> {

@@ -128,6 +128,13 @@ pub(crate) struct FrameResources {
     /// The last hull uploaded into `hull_vertices` and `hull_indices`, kept while the hull
     /// stages hand out the same mesh.
     pub(crate) hull: Option<(Arc<HullMesh>, HullBuffers)>,
+    /// The uniform of the hull deformation pass.
+    pub(crate) hull_deform_params: GrowBuffer,
+    /// The deformer key (`StageKeys::deformers`) the uploaded hull's vertices were last
+    /// deformed with on the GPU; `None` after an upload, which writes the CPU's positions.
+    pub(crate) deformed_with: Option<u64>,
+    /// Hull deformation passes recorded so far.
+    pub(crate) hull_deformations: u32,
     /// Buffers and textures allocated so far.
     pub(crate) allocations: u32,
     /// The size of the last frame recorded, whose pixels `pixels` holds.
@@ -157,9 +164,18 @@ impl FrameResources {
                 "sinew blit params",
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             ),
+            // Storage: the hull deformation pass writes the deformed positions; copy source:
+            // `GpuRenderer::hull_vertices` reads them back.
             hull_vertices: GrowBuffer::new(
                 "sinew hull vertices",
-                wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                wgpu::BufferUsages::VERTEX
+                    | wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+            ),
+            hull_deform_params: GrowBuffer::new(
+                "sinew hull deformation params",
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             ),
             hull_indices: GrowBuffer::new(
                 "sinew hull triangles",
@@ -169,6 +185,8 @@ impl FrameResources {
             bind_group: None,
             blit_bind_group: None,
             hull: None,
+            deformed_with: None,
+            hull_deformations: 0,
             allocations: 0,
             recorded: None,
         }
@@ -194,6 +212,7 @@ impl FrameResources {
         {
             return;
         }
+        self.deformed_with = None;
         let (vertices, indices) = HullBuffers::contents(hull);
         let n = &mut self.allocations;
         self.hull_vertices
