@@ -104,6 +104,12 @@ impl Scene {
 
     /// Reads, parses and validates the scene file at `path`.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
+        Self::load_with_source(path).map(|(scene, _)| scene)
+    }
+
+    /// Like [`Scene::load`], also returning the file's text (to save over with
+    /// [`Scene::save_preserving`]).
+    pub fn load_with_source(path: &Path) -> Result<(Self, String), SceneError> {
         let file = path.display().to_string();
         let io = |source| SceneError::Io {
             file: file.clone(),
@@ -114,7 +120,7 @@ impl Scene {
             return Err(SceneError::TooLarge { file, bytes });
         }
         let text = std::fs::read_to_string(path).map_err(io)?;
-        Self::from_ron(&text, &file)
+        Self::from_ron(&text, &file).map(|scene| (scene, text))
     }
 
     /// The scene as pretty RON text.
@@ -129,28 +135,41 @@ impl Scene {
     /// Writes the scene to `path` atomically: a temporary file beside it is written, flushed to
     /// disk and renamed over `path`, so a failed save leaves the previous file as it was.
     pub fn save(&self, path: &Path) -> Result<(), SceneError> {
+        self.save_preserving(path, None).map(drop)
+    }
+
+    /// Like [`Scene::save`], but over `source`, the text the scene was loaded from (or last
+    /// saved as): its comments and layout are kept wherever values did not change
+    /// ([`Scene::to_ron_preserving`]); without a source, the canonical layout. Returns the text
+    /// written, the source for the next save.
+    pub fn save_preserving(&self, path: &Path, source: Option<&str>) -> Result<String, SceneError> {
         let file = path.display().to_string();
-        let text = self.to_ron().map_err(|e| SceneError::Serialize {
+        let text = match source {
+            Some(source) => self.to_ron_preserving(source),
+            None => self.to_ron().map(|t| t + "\n"),
+        }
+        .map_err(|e| SceneError::Serialize {
             file: file.clone(),
             message: e.to_string(),
         })?;
-        let tmp = temp_path(path);
-        let io = |source| SceneError::Io {
-            file: file.clone(),
-            source,
-        };
-        let write = || -> std::io::Result<()> {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(text.as_bytes())?;
-            f.write_all(b"\n")?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        };
-        write().map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            io(e)
-        })
+        write_atomic(path, text.as_bytes()).map_err(|source| SceneError::Io { file, source })?;
+        Ok(text)
     }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it is written, flushed to disk
+/// and renamed over `path`, so a failed write leaves the previous file as it was.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temp_path(path);
+    let write = || -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    };
+    write().inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
 }
 
 /// The parser's path in the form validation uses (`brushes[1].shape`): enum variant names,

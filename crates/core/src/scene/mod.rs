@@ -8,7 +8,7 @@ mod preserve;
 mod ron_tree;
 mod settings;
 
-pub use file::SceneError;
+pub use file::{SceneError, write_atomic};
 pub use settings::{
     DEFAULT_FRAME_RATE, HULL_RESOLUTION_RANGE, Light, MAX_ITERATIONS_LIMIT, MAX_RESOLUTION,
     RenderSettings, check_resolution,

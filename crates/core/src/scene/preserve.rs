@@ -131,9 +131,9 @@ impl Patcher<'_> {
                     // After the nearest earlier field (in the new order) the source has.
                     let anchor = cn.items[..index].iter().rev().find_map(|earlier| {
                         let key = &self.n[earlier.key.clone().expect("keyed")];
-                        cs.items.iter().position(|i| {
-                            i.key.as_ref().is_some_and(|k| &self.s[k.clone()] == key)
-                        })
+                        cs.items
+                            .iter()
+                            .position(|i| i.key.as_ref().is_some_and(|k| &self.s[k.clone()] == key))
                     });
                     self.insert(s, cs, anchor, nf);
                 }
@@ -143,7 +143,10 @@ impl Patcher<'_> {
         let gone: Vec<bool> = cs
             .items
             .iter()
-            .map(|i| cn.field(self.n, &self.s[i.key.clone().expect("keyed")]).is_none())
+            .map(|i| {
+                cn.field(self.n, &self.s[i.key.clone().expect("keyed")])
+                    .is_none()
+            })
             .collect();
         self.remove(cs, &gone);
     }
@@ -158,12 +161,7 @@ impl Patcher<'_> {
             .take_while(|&i| self.same(&oi[i].value, &ni[i].value))
             .count();
         let suffix = (0..shorter - prefix)
-            .take_while(|&i| {
-                self.same(
-                    &oi[oi.len() - 1 - i].value,
-                    &ni[ni.len() - 1 - i].value,
-                )
-            })
+            .take_while(|&i| self.same(&oi[oi.len() - 1 - i].value, &ni[ni.len() - 1 - i].value))
             .count();
         let (old_mid, new_mid) = (oi.len() - prefix - suffix, ni.len() - prefix - suffix);
         let paired = old_mid.min(new_mid);
@@ -334,7 +332,7 @@ fn whole_lines(text: &str, range: Range<usize>) -> Range<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::brush::{Brush, Op, Shape};
+    use crate::brush::{Brush, CsgOp, Shape};
     use crate::scene::DEFAULT_SCENE_RON;
 
     /// The lines of `before` and `after` that differ: (removed, added), by a longest common
@@ -377,7 +375,9 @@ mod tests {
     }
 
     fn comments(text: &str) -> Vec<&str> {
-        text.lines().filter(|l| l.trim_start().starts_with("//")).collect()
+        text.lines()
+            .filter(|l| l.trim_start().starts_with("//"))
+            .collect()
     }
 
     #[test]
@@ -431,15 +431,20 @@ mod tests {
     fn a_field_left_out_as_default_is_written_when_it_changes() {
         let source = "// a comment\nScene(\n  version: 1,\n  brushes: [\n    // the only brush\n    Brush(shape: Sphere(radius: 1.0)), // trailing\n  ],\n)\n";
         let mut scene = Scene::from_ron(source, "s").unwrap();
-        scene.brushes[0].op = Op::Subtract;
+        scene.brushes[0].op = CsgOp::Subtract;
         scene.brushes[0].blend = 0.25;
         scene.camera.fov_y = 50.0;
         let text = saved(&scene, source);
         assert!(
-            text.contains("Brush(shape: Sphere(radius: 1.0), op: Subtract, blend: 0.25), // trailing"),
+            text.contains(
+                "Brush(shape: Sphere(radius: 1.0), op: Subtract, blend: 0.25), // trailing"
+            ),
             "{text}"
         );
-        assert!(text.starts_with("// a comment\nScene(\n  version: 1,\n  camera: Camera("), "{text}");
+        assert!(
+            text.starts_with("// a comment\nScene(\n  version: 1,\n  camera: Camera("),
+            "{text}"
+        );
         assert!(text.contains("    // the only brush\n"), "{text}");
     }
 

@@ -237,7 +237,10 @@ impl Parser<'_> {
     /// `r"…"` or `r#"…"#`.
     fn raw_string(&mut self) -> Result<(), ParseError> {
         self.pos += 1;
-        let hashes = self.b[self.pos..].iter().take_while(|&&c| c == b'#').count();
+        let hashes = self.b[self.pos..]
+            .iter()
+            .take_while(|&&c| c == b'#')
+            .count();
         self.pos += hashes;
         if self.peek() != Some(b'"') {
             return Err(self.error("`\"` opening the raw string"));
