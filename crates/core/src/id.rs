@@ -4,7 +4,7 @@
 //!
 //! Identities are runtime data, not authored: a scene file holds none, loading gives each thing
 //! a fresh one, and equality of the things ignores them (two scenes with the same content are
-//! equal whatever their identities; [`partial_eq_ignoring_id`] writes that equality). A clone
+//! equal whatever their identities; `partial_eq_ignoring_id` writes that equality). A clone
 //! keeps its identities, so an undo snapshot still refers to the same things; a duplicate made
 //! for the user takes fresh ones.
 

@@ -296,3 +296,40 @@ fn the_gpu_deforms_the_hull_the_cpu_builds_once_and_matches_the_cpu() {
         .fold(0.0, f32::max);
     assert!(moved > 0.1, "the twist moves the hull (by at most {moved})");
 }
+
+#[test]
+fn a_frame_that_must_not_wait_records_once_its_hull_is_built_in_the_background() {
+    let (renderer, _lock) = shared();
+    let scene = twisted(16);
+    let live = CompiledScene::new(&scene, &[]).unwrap();
+    let view = Viewport::of_scene(&scene, nlst());
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let device = &renderer.context().device;
+    let encoder = || device.create_command_encoder(&Default::default());
+    let mut first = encoder();
+    let recorded = renderer
+        .record_view_when_ready(&live, &mut hulls, &view, &mut first)
+        .unwrap();
+    assert!(recorded.is_none(), "the first ask has no hull yet");
+    assert_eq!(
+        hulls.builds().undeformed,
+        0,
+        "the caller's thread built a hull"
+    );
+    let started = std::time::Instant::now();
+    let frame = loop {
+        let mut encoder = encoder();
+        if let Some(frame) = renderer
+            .record_view_when_ready(&live, &mut hulls, &view, &mut encoder)
+            .unwrap()
+        {
+            renderer.context().queue.submit([encoder.finish()]);
+            break frame;
+        }
+        assert!(started.elapsed().as_secs() < 120, "no hull after 2 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    assert!(frame.triangles > 0);
+    assert_eq!(hulls.builds().in_background, 1);
+    assert_eq!(hulls.builds().deformed, 0, "the GPU deforms the hull");
+}

@@ -10,12 +10,15 @@
 //! Each stage holds the key it was built for; asking for a stage whose key is unchanged returns
 //! the cached hull. [`HullBuilds`] counts the builds that really ran.
 
+use super::background::HullJob;
 use super::compiled::{CompiledScene, key_of};
 use super::reuse::field_change_bound;
 use super::viewport::Viewport;
 use crate::bounds::Aabb;
 use crate::camera::Camera;
 use crate::hull::{Cancelled, HullError, HullMesh};
+use crate::ir::Program;
+use crate::scene::Scene;
 use crate::trace::method::{
     CurveOptions, subdivide_for_view, undeformed_curved_hull, undeformed_volume_hull,
 };
@@ -30,6 +33,9 @@ pub struct HullBuilds {
     pub undeformed: u32,
     /// Hulls deformed by the deformer stack.
     pub deformed: u32,
+    /// Of the undeformed hulls, those built on a background thread
+    /// ([`HullStages::curved_in_background`]).
+    pub in_background: u32,
     /// Deformed hulls subdivided for a view.
     pub subdivided: u32,
 }
@@ -53,7 +59,7 @@ struct BuiltFrom {
 }
 
 /// The cached hull stages of one scene being edited and viewed.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct HullStages {
     curve: CurveOptions,
     undeformed: Option<Stage>,
@@ -65,6 +71,8 @@ pub struct HullStages {
     built_from: Option<BuiltFrom>,
     reuse_enclosing: bool,
     reuses: u32,
+    /// The undeformed curved hull being built in the background, if any.
+    job: Option<HullJob>,
 }
 
 impl HullStages {
@@ -81,6 +89,7 @@ impl HullStages {
             built_from: None,
             reuse_enclosing: false,
             reuses: 0,
+            job: None,
         }
     }
 
@@ -123,6 +132,87 @@ impl HullStages {
         cancelled: Cancelled<'_>,
     ) -> Result<(Arc<HullMesh>, u64), HullError> {
         let undeformed = self.undeformed_curved_stage(scene, cancelled)?;
+        self.curved_from(undeformed, scene, view)
+    }
+
+    /// [`HullStages::curved`] without waiting for an undeformed hull: when none is cached (or
+    /// kept while it still encloses the shape), one is built on a background thread and this
+    /// returns `Ok(None)` at once; a later call returns the hull once the build has finished.
+    /// Deforming and subdividing run here (milliseconds). For a caller that must not wait: a
+    /// paint callback on the UI thread, or a drag whose kept hull stopped enclosing the shape.
+    ///
+    /// A build for an older field is cancelled when a newer field asks, except while
+    /// [`HullStages::set_reuse_enclosing`] is on: then it finishes, and serves the newer field
+    /// if it provably encloses it (during a drag the field changes every frame, and a build
+    /// restarted each frame would never finish).
+    pub fn curved_in_background(
+        &mut self,
+        scene: &CompiledScene,
+        view: &Viewport,
+    ) -> Result<Option<(Arc<HullMesh>, u64)>, HullError> {
+        match self.undeformed_curved_stage_in_background(scene)? {
+            Some(undeformed) => self.curved_from(undeformed, scene, view).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The undeformed hull of [`HullStages::curved_in_background`], not deformed (as
+    /// [`HullStages::undeformed_curved_cancellable`] gives it): cached, kept, or built on a
+    /// background thread (`Ok(None)` until it is).
+    pub fn undeformed_curved_in_background(
+        &mut self,
+        scene: &CompiledScene,
+    ) -> Result<Option<Arc<HullMesh>>, HullError> {
+        Ok(self
+            .undeformed_curved_stage_in_background(scene)?
+            .map(|stage| stage.hull))
+    }
+
+    fn undeformed_curved_stage_in_background(
+        &mut self,
+        scene: &CompiledScene,
+    ) -> Result<Option<Stage>, HullError> {
+        // A finished build installs first, so the cache check below can use it.
+        if let Some(job) = &self.job
+            && (job.key() == self.undeformed_key(scene) || self.reuse_enclosing)
+            && let Some(result) = job.take()
+        {
+            let job = self.job.take().expect("checked above");
+            let (built_scene, program) = &*job.source;
+            self.builds.in_background += 1;
+            self.install_undeformed(job.key(), result?, built_scene, program);
+        }
+        let (key, ready) = self.undeformed_curved_ready(scene);
+        if ready.is_some() {
+            return Ok(ready);
+        }
+        let keep_running = self
+            .job
+            .as_ref()
+            .is_some_and(|job| job.key() == key || self.reuse_enclosing);
+        if !keep_running {
+            self.job = Some(HullJob::start(
+                key,
+                &scene.scene,
+                &scene.program,
+                self.curve.hull,
+            ));
+        }
+        Ok(None)
+    }
+
+    /// Whether an undeformed hull is being built in the background.
+    pub fn building_in_background(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// The curved hull stages after the undeformed one: deformed, then subdivided for `view`.
+    fn curved_from(
+        &mut self,
+        undeformed: Stage,
+        scene: &CompiledScene,
+        view: &Viewport,
+    ) -> Result<(Arc<HullMesh>, u64), HullError> {
         let curve = &self.curve;
         let (deformed_key, deformed) =
             deformed_stage(&mut self.deformed, &mut self.builds, scene, &undeformed);
@@ -178,38 +268,64 @@ impl HullStages {
         scene: &CompiledScene,
         cancelled: Cancelled<'_>,
     ) -> Result<Stage, HullError> {
-        let curve = &self.curve;
-        let undeformed_key = key_of(|h| {
+        let (key, ready) = self.undeformed_curved_ready(scene);
+        if let Some(stage) = ready {
+            return Ok(stage);
+        }
+        let hull =
+            undeformed_curved_hull(&scene.scene, &scene.program, &self.curve.hull, cancelled)?;
+        // A background build for an older field is of no use any more.
+        self.job = None;
+        Ok(self.install_undeformed(key, hull, &scene.scene, &scene.program))
+    }
+
+    /// The stage key of `scene`'s undeformed curved hull.
+    fn undeformed_key(&self, scene: &CompiledScene) -> u64 {
+        key_of(|h| {
             scene.keys.undeformed.hash(h);
-            hash_hull_settings(curve, h);
-        });
+            hash_hull_settings(&self.curve, h);
+        })
+    }
+
+    /// `scene`'s undeformed curved hull key, and the cached stage that serves it: built for
+    /// that key, or kept because it provably still encloses the shape (counted in `reuses`).
+    fn undeformed_curved_ready(&mut self, scene: &CompiledScene) -> (u64, Option<Stage>) {
+        let key = self.undeformed_key(scene);
         let kept = self.reuse_enclosing
-            && self
-                .undeformed
-                .as_ref()
-                .is_some_and(|s| s.key != undeformed_key)
+            && self.undeformed.as_ref().is_some_and(|s| s.key != key)
             && self.still_encloses(scene);
         self.reuses += u32::from(kept);
-        Ok(match &self.undeformed {
-            Some(stage) if stage.key == undeformed_key || kept => stage.clone(),
-            _ => {
-                let hull =
-                    undeformed_curved_hull(&scene.scene, &scene.program, &curve.hull, cancelled)?;
-                self.builds.undeformed += 1;
-                self.built_from = scene.scene.deformed_brushes.is_empty().then(|| BuiltFrom {
-                    brushes: scene.scene.brushes.clone(),
-                    bounds: scene.program.bounds,
-                    lipschitz: scene.program.lipschitz,
-                    slack: hull.offset * curve.hull.margin / (1.0 + curve.hull.margin),
-                });
-                let stage = Stage {
-                    key: undeformed_key,
-                    hull: Arc::new(hull),
-                };
-                self.undeformed = Some(stage.clone());
-                stage
-            }
-        })
+        let ready = self
+            .undeformed
+            .as_ref()
+            .filter(|stage| stage.key == key || kept)
+            .cloned();
+        (key, ready)
+    }
+
+    /// Caches `hull`, built for `key` from `scene` compiled to `program`, as the undeformed
+    /// curved stage, with what reuse compares later fields against.
+    fn install_undeformed(
+        &mut self,
+        key: u64,
+        hull: HullMesh,
+        scene: &Scene,
+        program: &Program,
+    ) -> Stage {
+        self.builds.undeformed += 1;
+        let margin = self.curve.hull.margin;
+        self.built_from = scene.deformed_brushes.is_empty().then(|| BuiltFrom {
+            brushes: scene.brushes.clone(),
+            bounds: program.bounds,
+            lipschitz: program.lipschitz,
+            slack: hull.offset * margin / (1.0 + margin),
+        });
+        let stage = Stage {
+            key,
+            hull: Arc::new(hull),
+        };
+        self.undeformed = Some(stage.clone());
+        stage
     }
 
     /// Whether the cached undeformed curved hull provably encloses `scene`'s shape: the new

@@ -9,10 +9,13 @@
 //! ```
 //!
 //! - [`CompiledScene`] compiles what a person authored once; its [`StageKeys`] say which derived
-//!   stage a change invalidates.
+//!   stage a change invalidates, and it maps the identities of brushes, deformers and joints
+//!   ([`crate::id`]) to their constants, stack layers and joint slots.
 //! - [`HullStages`] keeps each hull stage with the key it was built for and rebuilds only the
 //!   stages whose key changed: a camera orbit rebuilds no undeformed or deformed hull, a deformer
-//!   change no undeformed hull. [`HullBuilds`] counts real builds.
+//!   change no undeformed hull. [`HullBuilds`] counts real builds. A caller that must not wait
+//!   asks with [`HullStages::curved_in_background`]: the undeformed hull is then built on a
+//!   thread of its own (`background`), and the call answers `None` until it is there.
 //! - A [`Viewport`] is what a view asks for, apart from the scene: camera, size, method and
 //!   quality, so a viewport never clones and mutates the project to draw.
 //! - [`Tracer`] is the one interface over backends; [`CpuTracer`] is the CPU reference (the GPU
@@ -21,6 +24,7 @@
 //!
 //! [`RenderControl`]: crate::trace::RenderControl
 
+mod background;
 mod compiled;
 mod hulls;
 mod reuse;

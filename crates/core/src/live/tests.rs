@@ -66,7 +66,8 @@ fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
         HullBuilds {
             undeformed: 1,
             deformed: 1,
-            subdivided: 1
+            subdivided: 1,
+            in_background: 0
         }
     );
     // Orbit: the eye turns 20° about the target.
@@ -78,7 +79,8 @@ fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
         HullBuilds {
             undeformed: 1,
             deformed: 1,
-            subdivided: 2
+            subdivided: 2,
+            in_background: 0
         },
         "an orbit rebuilds only the view's subdivision"
     );
@@ -103,7 +105,8 @@ fn by_default_an_orbit_builds_nothing() {
         HullBuilds {
             undeformed: 1,
             deformed: 1,
-            subdivided: 0
+            subdivided: 0,
+            in_background: 0
         }
     );
 }
@@ -299,4 +302,125 @@ fn a_cancelled_hull_build_stops_early_and_caches_nothing() {
     let control = RenderControl::silent().cancelled_by(&token);
     let result = CpuTracer.trace(&compiled, &mut fresh, &view, &control);
     assert!(matches!(result, Err(TraceError::Cancelled)), "{result:?}");
+}
+
+/// Polls `hulls.curved_in_background` until it serves a hull, at most `limit`.
+fn poll_until_ready(
+    hulls: &mut HullStages,
+    compiled: &CompiledScene,
+    view: &Viewport,
+    limit: Duration,
+) -> Arc<crate::hull::HullMesh> {
+    let started = Instant::now();
+    loop {
+        if let Some((hull, _)) = hulls.curved_in_background(compiled, view).unwrap() {
+            return hull;
+        }
+        assert!(
+            started.elapsed() < limit,
+            "no background hull after {limit:?}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn same_hull(a: &crate::hull::HullMesh, b: &crate::hull::HullMesh) -> bool {
+    a.triangles == b.triangles && a.undeformed == b.undeformed && a.deformed == b.deformed
+}
+
+#[test]
+fn a_background_build_answers_at_once_and_serves_a_later_frame() {
+    let scene = twisted_creature(24);
+    let compiled = CompiledScene::new(&scene, &[]).unwrap();
+    let view = Viewport::of_scene(&scene, nlst());
+    let mut hulls = HullStages::new(CurveOptions::default());
+    assert!(
+        hulls
+            .curved_in_background(&compiled, &view)
+            .unwrap()
+            .is_none()
+    );
+    assert!(hulls.building_in_background());
+    assert_eq!(
+        hulls.builds().undeformed,
+        0,
+        "the caller's thread built a hull"
+    );
+    let hull = poll_until_ready(&mut hulls, &compiled, &view, Duration::from_secs(120));
+    assert!(!hulls.building_in_background());
+    let builds = hulls.builds();
+    assert_eq!((builds.undeformed, builds.in_background), (1, 1));
+    // The same hull a build on the calling thread makes; a second ask is served from the cache.
+    let mut here = HullStages::new(CurveOptions::default());
+    let (expected, _) = here.curved(&compiled, &view).unwrap();
+    assert!(same_hull(&hull, &expected));
+    let (again, _) = hulls
+        .curved_in_background(&compiled, &view)
+        .unwrap()
+        .unwrap();
+    assert!(Arc::ptr_eq(&hull, &again));
+    assert_eq!(hulls.builds().undeformed, 1);
+}
+
+#[test]
+fn a_newer_field_replaces_an_older_background_build() {
+    let mut scene = twisted_creature(24);
+    let view = Viewport::of_scene(&scene, nlst());
+    let mut hulls = HullStages::new(CurveOptions::default());
+    let old = CompiledScene::new(&scene, &[]).unwrap();
+    assert!(hulls.curved_in_background(&old, &view).unwrap().is_none());
+    scene.brushes[1].transform.translation.y += 0.4;
+    let new = CompiledScene::new(&scene, &[]).unwrap();
+    let hull = poll_until_ready(&mut hulls, &new, &view, Duration::from_secs(120));
+    assert_eq!(
+        hulls.builds().in_background,
+        1,
+        "only the newer field's build was installed"
+    );
+    let (expected, _) = HullStages::new(CurveOptions::default())
+        .curved(&new, &view)
+        .unwrap();
+    assert!(same_hull(&hull, &expected), "the hull is the newer field's");
+}
+
+#[test]
+fn a_drag_past_what_the_kept_hull_encloses_rebuilds_in_the_background() {
+    let mut scene = Scene::default_scene();
+    scene.deformers.clear(); // reuse is proven for the undeformed field; a skin needs weights
+    scene.render.width = 24;
+    scene.render.height = 24;
+    let view = Viewport::of_scene(&scene, nlst());
+    let mut hulls = HullStages::new(CurveOptions::default());
+    hulls.set_reuse_enclosing(true);
+    let first = poll_until_ready(
+        &mut hulls,
+        &CompiledScene::new(&scene, &[]).unwrap(),
+        &view,
+        Duration::from_secs(120),
+    );
+    let belly = |s: &mut Scene| {
+        s.brushes
+            .iter_mut()
+            .find(|b| b.name == "belly")
+            .expect("the creature has a belly")
+            .transform
+            .translation
+            .y -= 0.001
+    };
+    // A small step is served at once by the kept hull.
+    belly(&mut scene);
+    let small = CompiledScene::new(&scene, &[]).unwrap();
+    let kept = hulls.curved_in_background(&small, &view).unwrap();
+    assert!(kept.is_some_and(|(h, _)| Arc::ptr_eq(&h, &first)));
+    assert_eq!(hulls.reuses(), 1);
+    // A long jump is not: a rebuild starts in the background and the frame waits for it.
+    for _ in 0..200 {
+        belly(&mut scene);
+    }
+    let far = CompiledScene::new(&scene, &[]).unwrap();
+    assert!(hulls.curved_in_background(&far, &view).unwrap().is_none());
+    assert!(hulls.building_in_background());
+    let rebuilt = poll_until_ready(&mut hulls, &far, &view, Duration::from_secs(120));
+    assert!(!Arc::ptr_eq(&rebuilt, &first));
+    assert_eq!(hulls.builds().in_background, 2);
 }

@@ -173,6 +173,15 @@ impl Tracer for &GpuRenderer<'_> {
     }
 }
 
+/// Whether recording a frame waits for a hull that is not built yet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum HullWait {
+    /// Build it on the calling thread.
+    Wait,
+    /// Build it on a background thread and record nothing until it is there.
+    Background,
+}
+
 /// The GPU renderer: the hull raster pipelines, built at creation, and the trace and shading
 /// passes of one NLST module, each built the first time a frame needs it and kept.
 #[derive(Debug)]
@@ -361,6 +370,33 @@ impl<'a> GpuRenderer<'a> {
         view: &Viewport,
         encoder: &mut wgpu::CommandEncoder,
     ) -> Result<RecordedFrame, GpuError> {
+        let frame = self.record(scene, hulls, view, encoder, HullWait::Wait)?;
+        Ok(frame.expect("a frame that waits for its hull is always recorded"))
+    }
+
+    /// [`GpuRenderer::record_view`] for a caller that must not wait (a paint callback on the UI
+    /// thread): where the curved methods' undeformed hull is not built yet, it is built on a
+    /// background thread ([`HullStages::curved_in_background`]) and this records nothing and
+    /// returns `Ok(None)` at once; ask again next frame. The volume method still waits for its
+    /// hull.
+    pub fn record_view_when_ready(
+        &self,
+        scene: &CompiledScene,
+        hulls: &mut HullStages,
+        view: &Viewport,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<Option<RecordedFrame>, GpuError> {
+        self.record(scene, hulls, view, encoder, HullWait::Background)
+    }
+
+    fn record(
+        &self,
+        scene: &CompiledScene,
+        hulls: &mut HullStages,
+        view: &Viewport,
+        encoder: &mut wgpu::CommandEncoder,
+        wait: HullWait,
+    ) -> Result<Option<RecordedFrame>, GpuError> {
         self.context.check_alive()?;
         let method = KernelMethod::new(view.method)?;
         let (deformers, weights, edits) = if method.uses_hull() {
@@ -388,14 +424,28 @@ impl<'a> GpuRenderer<'a> {
                 (Some(hull), count, true)
             }
             _ if !hulls.subdivides() => {
-                let hull = hulls
-                    .undeformed_curved_cancellable(scene, never)
-                    .map_err(RenderError::from)?;
+                let hull = match wait {
+                    HullWait::Wait => hulls.undeformed_curved_cancellable(scene, never),
+                    HullWait::Background => match hulls.undeformed_curved_in_background(scene) {
+                        Ok(Some(hull)) => Ok(hull),
+                        Ok(None) => return Ok(None),
+                        Err(e) => Err(e),
+                    },
+                }
+                .map_err(RenderError::from)?;
                 let count = hull.triangle_count() as u64;
                 (Some(hull), count, true)
             }
             _ => {
-                let (hull, before) = hulls.curved(scene, view).map_err(RenderError::from)?;
+                let (hull, before) = match wait {
+                    HullWait::Wait => hulls.curved(scene, view),
+                    HullWait::Background => match hulls.curved_in_background(scene, view) {
+                        Ok(Some(hull)) => Ok(hull),
+                        Ok(None) => return Ok(None),
+                        Err(e) => Err(e),
+                    },
+                }
+                .map_err(RenderError::from)?;
                 (Some(hull), before, false)
             }
         };
@@ -532,13 +582,13 @@ impl<'a> GpuRenderer<'a> {
             }
         })?;
         res.recorded = Some((w, h));
-        Ok(RecordedFrame {
+        Ok(Some(RecordedFrame {
             width: w,
             height: h,
             triangles_before_subdivision: triangles_before,
             triangles: hull.as_ref().map_or(0, |h| h.triangle_count() as u64),
             hull_time,
-        })
+        }))
     }
 
     /// Paints the colours of the frame last recorded ([`GpuRenderer::record_view`]) over the
