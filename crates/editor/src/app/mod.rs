@@ -18,6 +18,7 @@ mod editor_state;
 mod files;
 mod history;
 mod menu_bar;
+pub mod mirror;
 mod orbit;
 mod outliner;
 mod pick;
@@ -26,6 +27,7 @@ mod properties;
 mod render_worker;
 mod shortcuts;
 mod status_bar;
+pub mod transform;
 mod viewport;
 
 pub use actions::Action;
@@ -52,6 +54,8 @@ const STORAGE_KEY: &str = "sinew-editor";
 struct Runtime {
     viewport: ViewportRuntime,
     dialogs: FileDialogs,
+    /// The gizmo, keyboard transforms and mirror editing.
+    sculpt: transform::Sculpt,
     /// Where the Shift+A popup is open.
     add_popup: Option<egui::Pos2>,
     /// An action that waits for the person to confirm discarding unsaved changes.
@@ -92,6 +96,7 @@ impl SinewApp {
             runtime: Runtime {
                 viewport: ViewportRuntime::new(move || repaint.request_repaint()),
                 dialogs: FileDialogs::default(),
+                sculpt: transform::Sculpt::default(),
                 add_popup: None,
                 confirm: None,
                 title: String::new(),
@@ -115,6 +120,16 @@ impl SinewApp {
     /// The undo history.
     pub fn history(&self) -> &History {
         &self.history
+    }
+
+    /// The transform tools (gizmo, keyboard transforms, mirror editing).
+    pub fn sculpt(&self) -> &transform::Sculpt {
+        &self.runtime.sculpt
+    }
+
+    /// The transform tools, to pick a tool or mirror axis.
+    pub fn sculpt_mut(&mut self) -> &mut transform::Sculpt {
+        &mut self.runtime.sculpt
     }
 
     /// Opens the scene file at `path`, replacing the project (no confirmation: callers ask).
@@ -189,6 +204,8 @@ impl eframe::App for SinewApp {
             self.runtime.confirm = Some(Action::Quit);
         }
         if self.runtime.confirm.is_none() {
+            let (scene, state) = (&mut self.project.scene, &mut self.state);
+            self.runtime.sculpt.keys(&ctx, scene, state);
             actions.extend(shortcuts::shortcuts(&ctx, &self.state));
         }
 
@@ -230,9 +247,15 @@ impl eframe::App for SinewApp {
                 &self.project.scene,
                 &mut self.state,
             ));
+            let rect = ui.max_rect();
+            let scene = &mut self.project.scene;
+            self.runtime
+                .sculpt
+                .viewport_ui(ui, rect, scene, &self.state);
         });
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);
+        self.runtime.sculpt.mirror_edits(&mut self.project.scene);
 
         for action in actions {
             self.apply(&ctx, action);
@@ -242,10 +265,14 @@ impl eframe::App for SinewApp {
         }
         // A change made while a pointer button is held (a slider, a colour drag) settles into
         // one undo step when the button is released.
-        let interacting = ctx.input(|i| i.pointer.any_down()) || ctx.dragged_id().is_some();
+        let interacting = ctx.input(|i| i.pointer.any_down())
+            || ctx.dragged_id().is_some()
+            || self.runtime.sculpt.is_busy();
         if !interacting {
             self.history.settle(&self.project.scene);
         }
+        let (scene, state) = (&self.project.scene, &self.state);
+        self.runtime.sculpt.end_frame(scene, state, interacting);
         self.runtime
             .viewport
             .request(&self.project.scene, &self.state);
