@@ -3,9 +3,10 @@
 //! creature (`assets/deformed/creature-grab.ron`), each case against `plain` in the same run:
 //!
 //! - `plain`: a frame with every stage already built.
-//! - `orbit`: the camera moves; only the view's hull subdivision is rebuilt on the CPU.
+//! - `orbit`: the camera moves; no hull is built or deformed (subdivision for the view is off
+//!   by default; on, it would be rebuilt on the CPU).
 //! - `parameter change`: the Kelvinlet's centre moves; `CompiledScene::update` (constants only),
-//!   the hull deformed and subdivided again.
+//!   and the kept undeformed hull deformed again by the GPU's hull deformation pass.
 //!
 //! Before timing, the bench prints each case's split of one frame into hull time (CPU) and GPU
 //! time (buffers, passes and readback) and the pipelines the renderer built, which a parameter
@@ -120,7 +121,11 @@ fn live(c: &mut Criterion) {
             renderer.render_view(&live, &mut hulls, &view).unwrap()
         })
     });
-    println!("parameter change: {:?} over {k} frames", hulls.builds());
+    println!(
+        "parameter change: {:?} over {k} frames; {} hull deformations on the GPU so far",
+        hulls.builds(),
+        renderer.hull_deformations()
+    );
     assert_eq!(
         renderer.pipelines_built(),
         pipelines,

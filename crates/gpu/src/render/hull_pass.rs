@@ -1,6 +1,7 @@
 //! The hull pass: draws the deformed hull into a layer texture, entries and exits peeled
 //! [`HULL_LAYERS`] deep (see `raster.wgsl`).
 
+use super::resources::LayerTexture;
 use crate::compute::buffer_with;
 use crate::context::{GpuContext, GpuError};
 use bytemuck::{Pod, Zeroable};
@@ -264,77 +265,60 @@ impl HullPass {
     }
 
     /// Records the `2 · HULL_LAYERS` draws of `hull` into `layers` (an array texture of that many
-    /// layers: entry k at layer 2k, exit k at 2k + 1), seen by `camera`; without a hull every
-    /// layer is only cleared to "no crossing".
+    /// layers: entry k at layer 2k, exit k at 2k + 1, with its per-layer views and depth
+    /// buffer), seen by `camera`; without a hull every layer is only cleared to "no crossing".
+    /// `params` are the kept uniforms of the first and the peeling layers, written here; the
+    /// layers' bind groups are made once per layer texture and kept in it.
     #[allow(clippy::too_many_arguments)]
-    pub fn record(
+    pub(crate) fn record(
         &self,
         context: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         hull: Option<&HullBuffers>,
-        layers: &wgpu::Texture,
+        layers: &mut LayerTexture,
+        params: [&wgpu::Buffer; 2],
         camera: &Camera,
-        (width, height): (u32, u32),
         (near, far): (f32, f32),
     ) {
-        let device = &context.device;
-        let depth = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("sinew hull depth"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Depth32Float,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let depth_view = depth.create_view(&Default::default());
-        let layer_view = |layer: u32| {
-            layers.create_view(&wgpu::TextureViewDescriptor {
-                label: Some("sinew hull layer"),
-                dimension: Some(wgpu::TextureViewDimension::D2),
-                base_array_layer: layer,
-                array_layer_count: Some(1),
-                ..Default::default()
-            })
-        };
-        let params = |peel: bool| {
-            buffer_with(
-                context,
-                "sinew raster params",
+        let (width, height) = layers.size;
+        for (buffer, peel) in params.iter().zip([false, true]) {
+            context.queue.write_buffer(
+                buffer,
+                0,
                 bytemuck::bytes_of(&RasterParams::new(camera, width, height, near, far, peel)),
-                wgpu::BufferUsages::UNIFORM,
-            )
-        };
-        let (first, peeling) = (params(false), params(true));
-        for layer in 0..2 * HULL_LAYERS {
-            let previous = (layer >= 2).then(|| layer_view(layer - 2));
-            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sinew hull raster"),
-                layout: &self.layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: if previous.is_some() { &peeling } else { &first }
-                            .as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(
-                            previous.as_ref().unwrap_or(&self.empty),
-                        ),
-                    },
-                ],
-            });
-            let target = layer_view(layer);
+            );
+        }
+        if layers.raster_bind_groups.is_empty() {
+            layers.raster_bind_groups = (0..2 * HULL_LAYERS as usize)
+                .map(|layer| {
+                    let previous = layer.checked_sub(2).map(|p| &layers.layer_views[p]);
+                    context
+                        .device
+                        .create_bind_group(&wgpu::BindGroupDescriptor {
+                            label: Some("sinew hull raster"),
+                            layout: &self.layout,
+                            entries: &[
+                                wgpu::BindGroupEntry {
+                                    binding: 0,
+                                    resource: params[usize::from(previous.is_some())]
+                                        .as_entire_binding(),
+                                },
+                                wgpu::BindGroupEntry {
+                                    binding: 1,
+                                    resource: wgpu::BindingResource::TextureView(
+                                        previous.unwrap_or(&self.empty),
+                                    ),
+                                },
+                            ],
+                        })
+                })
+                .collect();
+        }
+        for layer in 0..2 * HULL_LAYERS as usize {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("sinew hull layer"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &target,
+                    view: &layers.layer_views[layer],
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -348,7 +332,7 @@ impl HullPass {
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
+                    view: &layers.depth,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Discard,
@@ -367,7 +351,7 @@ impl HullPass {
             } else {
                 &self.exits
             });
-            pass.set_bind_group(0, &bind_group, &[]);
+            pass.set_bind_group(0, &layers.raster_bind_groups[layer], &[]);
             pass.set_vertex_buffer(0, hull.vertices.slice(..));
             pass.set_index_buffer(hull.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..hull.index_count, 0, 0..1);

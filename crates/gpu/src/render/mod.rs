@@ -555,20 +555,29 @@ impl<'a> GpuRenderer<'a> {
                 res.deformed_with = Some(deform_with);
                 res.hull_deformations += 1;
             }
+            let size = frame::scene_size(&programs.base);
+            let n = &mut res.allocations;
+            for buffer in &mut res.raster_params {
+                if buffer.reserve(context, std::mem::size_of::<RasterParams>() as u64, n) {
+                    // The layers' bind groups name the old buffer.
+                    if let Some(layers) = &mut res.layers {
+                        layers.raster_bind_groups.clear();
+                    }
+                }
+            }
             let layers = res
                 .layers
-                .as_ref()
+                .as_mut()
                 .expect("layers_for made the layer texture");
-            let size = frame::scene_size(&programs.base);
             // Without a hull (the undeformed method) the passes only clear the layers.
             self.hull_pass.record(
                 context,
                 encoder,
                 hull.as_ref()
                     .and(res.hull.as_ref().map(|(_, buffers)| buffers)),
-                &layers.texture,
+                layers,
+                [res.raster_params[0].buffer(), res.raster_params[1].buffer()],
                 &view.camera,
-                (w, h),
                 (1e-4 * size, 2.0 * scene.scene.render.max_distance + size),
             );
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {

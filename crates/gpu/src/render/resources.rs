@@ -68,12 +68,19 @@ impl GrowBuffer {
     }
 }
 
-/// The hull layer texture of one frame size.
+/// The hull layer texture of one frame size, with what the hull pass draws it through: a view
+/// of each layer, the depth buffer, and each layer's raster bind group (made on first use).
 #[derive(Debug)]
 pub(crate) struct LayerTexture {
     pub(crate) size: (u32, u32),
-    pub(crate) texture: wgpu::Texture,
     pub(crate) view: wgpu::TextureView,
+    /// One 2D view per layer (entry k at 2k, exit k at 2k + 1).
+    pub(crate) layer_views: Vec<wgpu::TextureView>,
+    /// The hull pass's depth buffer.
+    pub(crate) depth: wgpu::TextureView,
+    /// The hull pass's bind group per layer, over the kept raster uniforms; made by the first
+    /// frame of this size.
+    pub(crate) raster_bind_groups: Vec<wgpu::BindGroup>,
 }
 
 impl LayerTexture {
@@ -96,10 +103,40 @@ impl LayerTexture {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
+        let layer_views = (0..2 * HULL_LAYERS)
+            .map(|layer| {
+                texture.create_view(&wgpu::TextureViewDescriptor {
+                    label: Some("sinew hull layer"),
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: layer,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        let depth = context
+            .device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("sinew hull depth"),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Depth32Float,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
         Self {
             size: (width, height),
-            texture,
             view,
+            layer_views,
+            depth,
+            raster_bind_groups: Vec::new(),
         }
     }
 }
@@ -130,6 +167,8 @@ pub(crate) struct FrameResources {
     pub(crate) hull: Option<(Arc<HullMesh>, HullBuffers)>,
     /// The uniform of the hull deformation pass.
     pub(crate) hull_deform_params: GrowBuffer,
+    /// The hull pass's uniforms: the first layer of each kind, and the peeling layers.
+    pub(crate) raster_params: [GrowBuffer; 2],
     /// The deformer key (`StageKeys::deformers`) the uploaded hull's vertices were last
     /// deformed with on the GPU; `None` after an upload, which writes the CPU's positions.
     pub(crate) deformed_with: Option<u64>,
@@ -177,6 +216,16 @@ impl FrameResources {
                 "sinew hull deformation params",
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             ),
+            raster_params: [
+                GrowBuffer::new(
+                    "sinew raster params",
+                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                ),
+                GrowBuffer::new(
+                    "sinew raster params (peeling)",
+                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                ),
+            ],
             hull_indices: GrowBuffer::new(
                 "sinew hull triangles",
                 wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
@@ -198,7 +247,8 @@ impl FrameResources {
         if self.layers.as_ref().is_some_and(|l| l.size == size) {
             return false;
         }
-        self.allocations += 1;
+        // The layer array and the depth buffer.
+        self.allocations += 2;
         self.layers = Some(LayerTexture::new(context, size));
         true
     }
