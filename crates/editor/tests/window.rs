@@ -3,7 +3,8 @@
 //!
 //! Needs `Xvfb` (scripts/test installs `xvfb xauth`) and lavapipe, as scripts/test sets up.
 
-use std::path::Path;
+mod xvfb;
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -12,31 +13,8 @@ const LIMIT: Duration = Duration::from_secs(180);
 
 #[test]
 fn the_editor_opens_a_window_draws_the_default_scene_and_quits_cleanly() {
-    // A display number of its own, so parallel test runs do not meet.
-    let number = 100 + std::process::id() % 800;
-    let display = format!(":{number}");
-    let mut xvfb = Command::new("Xvfb")
-        .args([
-            display.as_str(),
-            "-screen",
-            "0",
-            "1024x768x24",
-            "-nolisten",
-            "tcp",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("Xvfb must be installed to run the window test (scripts/test installs xvfb)");
-    let socket = format!("/tmp/.X11-unix/X{number}");
-    let started = Instant::now();
-    while !Path::new(&socket).exists() {
-        assert!(
-            started.elapsed() < Duration::from_secs(20),
-            "Xvfb did not open {display} within 20 s"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let xvfb = xvfb::Xvfb::start(0);
+    let display = xvfb.display.clone();
 
     // eframe keeps its state under XDG_DATA_HOME: a fresh folder, so the run starts clean.
     let data = std::env::temp_dir().join(format!("sinew-window-{}", std::process::id()));
@@ -46,6 +24,9 @@ fn the_editor_opens_a_window_draws_the_default_scene_and_quits_cleanly() {
         .env("DISPLAY", &display)
         .env_remove("WAYLAND_DISPLAY")
         .env("XDG_DATA_HOME", &data)
+        // Autosave every second while it draws, so the clean quit has a recovery file to remove.
+        .env("SINEW_AUTOSAVE_SECS", "1")
+        .env_remove("SINEW_RECOVERY_DIR")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -62,8 +43,9 @@ fn the_editor_opens_a_window_draws_the_default_scene_and_quits_cleanly() {
         std::thread::sleep(Duration::from_millis(100));
     };
     let output = editor.wait_with_output().unwrap();
-    xvfb.kill().ok();
-    xvfb.wait().ok();
+    drop(xvfb);
+    let recovery = data.join("sinew/recovery/recovery.ron");
+    let left_behind = recovery.exists();
     std::fs::remove_dir_all(&data).ok();
     let stdout = String::from_utf8_lossy(&output.stdout);
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -78,4 +60,5 @@ fn the_editor_opens_a_window_draws_the_default_scene_and_quits_cleanly() {
         stdout.contains("sinew: drew untitled (undeformed) at full resolution"),
         "the editor did not report its full-resolution image\nstdout: {stdout}\nstderr: {stderr}"
     );
+    assert!(!left_behind, "a clean quit removes the recovery file");
 }

@@ -41,12 +41,18 @@ fn creature(size: u32) -> Scene {
 }
 
 fn split(name: &str, frame: &GpuRender, renderer: &GpuRenderer) {
-    let (hull, gpu) = (frame.hull_time.as_secs_f64(), frame.gpu_time.as_secs_f64());
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let total = ms(frame.hull_time) + ms(frame.gpu_time);
+    let share = |d: Duration| 100.0 * ms(d) / total;
     println!(
-        "{name}: hull {:.1} ms (CPU, {:.0} % of the frame), GPU {:.1} ms; {} pipelines built so far",
-        hull * 1e3,
-        100.0 * hull / (hull + gpu),
-        gpu * 1e3,
+        "{name}: {total:.1} ms = hull {:.2} ms on the CPU ({:.3} %) + buffers and recording {:.2} ms \
+         ({:.3} %) + passes + readback {:.2} ms ({:.3} %); {} pipelines built so far",
+        ms(frame.hull_time),
+        share(frame.hull_time),
+        ms(frame.record_time),
+        share(frame.record_time),
+        ms(frame.readback_time),
+        share(frame.readback_time),
         renderer.pipelines_built()
     );
 }

@@ -20,6 +20,9 @@ pub struct Panels {
     pub outliner: bool,
     /// The selected brush's fields on the right.
     pub properties: bool,
+    /// The undo steps (View → History; missing in storage written before it existed).
+    #[serde(default)]
+    pub history: bool,
 }
 
 impl Default for Panels {
@@ -27,6 +30,7 @@ impl Default for Panels {
         Self {
             outliner: true,
             properties: true,
+            history: false,
         }
     }
 }
@@ -38,6 +42,9 @@ pub struct Persisted {
     pub panels: Panels,
     /// Recently opened or saved files, newest first.
     pub recent: Vec<PathBuf>,
+    /// How often the project is autosaved for recovery.
+    #[serde(default)]
+    pub autosave: super::recovery::AutosaveInterval,
 }
 
 /// Selection, visibility, view and the messages the panels show.

@@ -6,10 +6,14 @@
 //! becomes one step however many frames it lasts, and every way the project can change (panels,
 //! menus, shortcuts) is undoable without each having to remember to record itself.
 //!
+//! Each step carries a short label of its change ("move head", "add sphere", from a diff of the
+//! two scenes: [`describe`]) for the history panel, which lists [`History::entries`].
+//!
 //! Memory is bounded: at most [`MAX_STEPS`] undo steps, and at most [`MAX_BYTES`] of scenes
 //! measured by the length of their RON text; the oldest steps are dropped first. The redo list
 //! only holds steps undone since the last change, so it never exceeds what undo held.
 
+use super::change_label::describe;
 use sinew_core::scene::Scene;
 use std::collections::VecDeque;
 
@@ -18,21 +22,39 @@ pub const MAX_STEPS: usize = 200;
 /// Most bytes of undo steps kept, counted as the RON text size of each scene (64 MiB).
 pub const MAX_BYTES: usize = 64 * 1024 * 1024;
 
-/// A scene kept for undo, with its counted size.
+/// A scene kept for undo, with its counted size and the label of the change between it and the
+/// state next to it (for an undo step, the change made after it; for a redo step, the change
+/// that led to it).
 #[derive(Debug, Clone)]
 struct Step {
     scene: Scene,
     bytes: usize,
+    label: String,
+}
+
+/// One row of the history panel.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Entry {
+    /// What the change into this state did; the oldest kept state reads "start".
+    pub label: String,
+    /// Whether this is the current state.
+    pub current: bool,
+    /// Undo (negative) or redo (positive) steps from the current state to this one.
+    pub offset: isize,
 }
 
 impl Step {
-    fn new(scene: Scene) -> Self {
+    fn new(scene: Scene, label: String) -> Self {
         // The RON text is the scene's own measure of its size; an unserialisable scene (never
         // produced by the editor) counts as the in-memory header only.
         let bytes = scene
             .to_ron()
             .map_or(std::mem::size_of::<Scene>(), |s| s.len());
-        Self { scene, bytes }
+        Self {
+            scene,
+            bytes,
+            label,
+        }
     }
 }
 
@@ -62,8 +84,9 @@ impl History {
         if *current == self.settled {
             return false;
         }
+        let label = describe(&self.settled, current);
         let old = std::mem::replace(&mut self.settled, current.clone());
-        self.push_undo(Step::new(old));
+        self.push_undo(Step::new(old, label));
         self.redo.clear();
         true
     }
@@ -77,7 +100,7 @@ impl History {
         self.undo_bytes -= step.bytes;
         *current = step.scene.clone();
         let undone = std::mem::replace(&mut self.settled, step.scene);
-        self.redo.push(Step::new(undone));
+        self.redo.push(Step::new(undone, step.label));
         true
     }
 
@@ -92,7 +115,7 @@ impl History {
         };
         *current = step.scene.clone();
         let before = std::mem::replace(&mut self.settled, step.scene);
-        self.push_undo(Step::new(before));
+        self.push_undo(Step::new(before, step.label));
         true
     }
 
@@ -104,6 +127,25 @@ impl History {
     /// Number of steps redo can take.
     pub fn redo_len(&self) -> usize {
         self.redo.len()
+    }
+
+    /// Every state the history can reach, oldest first: the oldest kept ("start"), each undo
+    /// step's change, the current state, then the redo steps' changes in the order redo takes
+    /// them.
+    pub fn entries(&self) -> Vec<Entry> {
+        let undo = self.undo.len() as isize;
+        let start = std::iter::once("start".to_owned());
+        let labels = start
+            .chain(self.undo.iter().map(|s| s.label.clone()))
+            .chain(self.redo.iter().rev().map(|s| s.label.clone()));
+        labels
+            .enumerate()
+            .map(|(i, label)| Entry {
+                label,
+                current: i as isize == undo,
+                offset: i as isize - undo,
+            })
+            .collect()
     }
 
     /// Bytes held by the undo list, as counted against [`MAX_BYTES`].
@@ -162,6 +204,32 @@ mod tests {
     }
 
     #[test]
+    fn entries_label_each_step_and_mark_the_current_one() {
+        let start = Scene::default_scene();
+        let mut history = History::new(&start);
+        let mut scene = with_radius(0.5);
+        scene.brushes.last_mut().unwrap().name = "ball".into();
+        history.settle(&scene);
+        scene.brushes[0].transform.translation.x += 1.0;
+        history.settle(&scene);
+        history.undo(&mut scene);
+        let rows: Vec<(String, bool, isize)> = history
+            .entries()
+            .into_iter()
+            .map(|e| (e.label, e.current, e.offset))
+            .collect();
+        let body = start.brushes[0].name.clone();
+        assert_eq!(
+            rows,
+            [
+                ("start".into(), false, -1),
+                ("add ball".into(), true, 0),
+                (format!("move {body}"), false, 1),
+            ]
+        );
+    }
+
+    #[test]
     fn a_change_after_undo_clears_redo() {
         let mut scene = Scene::default_scene();
         let mut history = History::new(&scene);
@@ -186,7 +254,7 @@ mod tests {
             history.settle(&scene);
         }
         assert_eq!(history.undo_len(), MAX_STEPS);
-        let one = Step::new(scene.clone()).bytes;
+        let one = Step::new(scene.clone(), String::new()).bytes;
         assert!(history.undo_bytes() <= MAX_STEPS * (one + 16));
         // The oldest steps went first: undoing everything lands on step 9, not the start.
         while history.undo(&mut scene) {}

@@ -51,6 +51,7 @@ pub fn menu_bar_ui(
             if entry(ui, "Save As…", Command::SaveAs, true) {
                 action = Some(Action::SaveAs);
             }
+            super::recovery::autosave_menu_ui(ui, &mut state.persisted.autosave);
             ui.separator();
             if entry(ui, "Quit", Command::Quit, true) {
                 action = Some(Action::Quit);
@@ -89,6 +90,7 @@ pub fn menu_bar_ui(
             let panels = &mut state.persisted.panels;
             ui.checkbox(&mut panels.outliner, "Outliner");
             ui.checkbox(&mut panels.properties, "Properties");
+            ui.checkbox(&mut panels.history, "History");
             ui.separator();
             for (label, command, view, opposite) in [
                 ("Front", Command::FrontView, AxisView::Front, false),

@@ -13,10 +13,13 @@
 mod actions;
 mod add_menu;
 mod brush_path;
+mod change_label;
 mod check;
 mod editor_state;
+mod file_tasks;
 mod files;
 mod history;
+mod history_panel;
 mod menu_bar;
 pub mod mirror;
 mod orbit;
@@ -24,6 +27,7 @@ mod outliner;
 mod pick;
 mod project;
 mod properties;
+mod recovery;
 mod render_worker;
 mod shortcuts;
 mod status_bar;
@@ -37,6 +41,7 @@ pub use editor_state::{EditorState, Panels, Persisted};
 pub use history::{History, MAX_BYTES, MAX_STEPS};
 pub use orbit::{AxisView, OrbitCamera};
 pub use project::Project;
+pub use recovery::{AutosaveInterval, Recovered};
 pub use render_worker::{RenderRequest, RenderWorker, RenderedFrame, WorkerEvent};
 pub use shortcuts::{Command, SHORTCUTS};
 
@@ -54,6 +59,8 @@ const STORAGE_KEY: &str = "sinew-editor";
 struct Runtime {
     viewport: ViewportRuntime,
     dialogs: FileDialogs,
+    /// Autosave, the recovery offer and dropped files.
+    files: file_tasks::FileTasks,
     /// The gizmo, keyboard transforms and mirror editing.
     sculpt: transform::Sculpt,
     /// Where the Shift+A popup is open.
@@ -83,7 +90,11 @@ impl SinewApp {
             .storage
             .and_then(|s| eframe::get_value(s, STORAGE_KEY))
             .unwrap_or_default();
-        Self::with_persisted(&cc.egui_ctx, project, persisted)
+        let app = Self::with_persisted(&cc.egui_ctx, project, persisted);
+        match recovery::default_dir() {
+            Some(dir) => app.with_recovery_dir(dir),
+            None => app,
+        }
     }
 
     /// The editor on `project` with the given persisted state.
@@ -96,6 +107,7 @@ impl SinewApp {
             runtime: Runtime {
                 viewport: ViewportRuntime::new(move || repaint.request_repaint()),
                 dialogs: FileDialogs::default(),
+                files: file_tasks::FileTasks::default(),
                 sculpt: transform::Sculpt::default(),
                 add_popup: None,
                 confirm: None,
@@ -240,6 +252,14 @@ impl eframe::App for SinewApp {
                     properties::properties_ui(ui, &mut self.project.scene, &mut self.state);
                 });
         }
+        if self.state.persisted.panels.history {
+            egui::Panel::right("history")
+                .resizable(true)
+                .default_size(180.0)
+                .show(ui, |ui| {
+                    actions.extend(history_panel::history_ui(ui, &self.history));
+                });
+        }
         egui::CentralPanel::no_frame().show(ui, |ui| {
             actions.extend(viewport::viewport_ui(
                 ui,
@@ -255,6 +275,7 @@ impl eframe::App for SinewApp {
         });
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);
+        actions.extend(self.file_tasks_ui(&ctx));
         self.runtime.sculpt.mirror_edits(&mut self.project.scene);
 
         for action in actions {
@@ -299,6 +320,10 @@ impl eframe::App for SinewApp {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, STORAGE_KEY, &self.state.persisted);
+    }
+
+    fn on_exit(&mut self) {
+        self.files_on_exit();
     }
 }
 

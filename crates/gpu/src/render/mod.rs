@@ -116,6 +116,11 @@ pub struct GpuRender {
     pub hull_time: Duration,
     /// Time to fill the buffers, record, run and read back the frame: everything but the hull.
     pub gpu_time: Duration,
+    /// Of `gpu_time`, the CPU's part before submission: writing the kept buffers and recording
+    /// the passes.
+    pub record_time: Duration,
+    /// Of `gpu_time`, copying the pixels back and mapping them, after the passes have finished.
+    pub readback_time: Duration,
 }
 
 impl GpuRender {
@@ -310,6 +315,19 @@ impl<'a> GpuRenderer<'a> {
         let context = self.context;
         let mut encoder = context.device.create_command_encoder(&Default::default());
         let recorded = self.record_view(scene, hulls, view, &mut encoder)?;
+        let record_time = started.elapsed().saturating_sub(recorded.hull_time);
+        // The passes run in a submission of their own, so that the readback can be timed
+        // apart from them.
+        context.queue.submit([encoder.finish()]);
+        context
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| match context.check_alive() {
+                Err(lost) => lost,
+                Ok(()) => GpuError::Readback(e.to_string()),
+            })?;
+        let readback_started = Instant::now();
+        let mut encoder = context.device.create_command_encoder(&Default::default());
         let (w, h) = (recorded.width, recorded.height);
         let pixel_bytes = u64::from(w) * u64::from(h) * std::mem::size_of::<Pixel>() as u64;
         let data = {
@@ -329,6 +347,7 @@ impl<'a> GpuRenderer<'a> {
             })?;
             crate::compute::read_back(context, res.readback.buffer())?
         };
+        let readback_time = readback_started.elapsed();
         let gpu_time = started.elapsed().saturating_sub(recorded.hull_time);
         let pixels: &[Pixel] = bytemuck::cast_slice(&data[..pixel_bytes as usize]);
         let mut render = Render::new(w, h);
@@ -354,6 +373,8 @@ impl<'a> GpuRenderer<'a> {
             triangles: recorded.triangles,
             hull_time: recorded.hull_time,
             gpu_time,
+            record_time,
+            readback_time,
         })
     }
 
