@@ -5,7 +5,7 @@
 //! `cargo run --release -p sinew-editor --example viewport_latency` (figures in docs/editor.md).
 
 use sinew_core::scene::Scene;
-use sinew_editor::app::{RenderRequest, RenderWorker, WorkerEvent};
+use sinew_editor::app::{Overlays, RenderRequest, RenderWorker, WorkerEvent};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -22,6 +22,7 @@ fn main() {
             camera: scene.camera,
             width: 800,
             height: 600,
+            overlays: Overlays::default().for_worker(),
         });
         loop {
             match worker.recv_timeout(Duration::from_secs(120)) {

@@ -3,42 +3,17 @@
 //!
 //! Snapshots render on wgpu: run through `scripts/test` (or with lavapipe set up as it does).
 
+mod common;
+
+use common::{
+    add_from_menu, click_at, default_harness, harness, scene, snapshot, snapshot_harness,
+};
 use eframe::egui::{self, Key, Modifiers, PointerButton, Pos2, accesskit::Role};
 use egui_kittest::kittest::Queryable;
-use egui_kittest::{Harness, SnapshotOptions};
 use sinew_core::brush::Shape;
 use sinew_core::scene::Scene;
-use sinew_editor::app::{BrushPath, Persisted, Project, SinewApp};
+use sinew_editor::app::{BrushPath, Project};
 use std::path::PathBuf;
-use std::time::Duration;
-
-/// A window wide enough for both panels, small enough that the viewport renders fast.
-const SIZE: [f32; 2] = [900.0, 560.0];
-
-fn harness(project: Project) -> Harness<'static, SinewApp> {
-    let mut harness = Harness::builder()
-        .with_size(SIZE)
-        .with_max_steps(64)
-        .build_eframe(|cc| SinewApp::with_persisted(&cc.egui_ctx, project, Persisted::default()));
-    harness.run();
-    harness
-}
-
-fn default_harness() -> Harness<'static, SinewApp> {
-    harness(Project::new(Scene::default_scene()))
-}
-
-fn scene(h: &Harness<'_, SinewApp>) -> Scene {
-    h.state().project().scene.clone()
-}
-
-/// Clicks Add, then the primitive `name`, in the menu bar.
-fn add_from_menu(h: &mut Harness<'_, SinewApp>, name: &str) {
-    h.get_by_role_and_label(Role::Button, "Add").click();
-    h.run();
-    h.get_by_role_and_label(Role::Button, name).click();
-    h.run();
-}
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("sinew-editor-{name}-{}", std::process::id()));
@@ -327,50 +302,6 @@ fn numpad_views_and_frame_move_the_camera() {
     assert!((framed.target - bounds.center()).length() < 1e-5);
 }
 
-/// Snapshot tolerance: the image is the CPU tracer's (bit-exact from run to run) drawn by egui
-/// on lavapipe. kittest's default per-pixel threshold (0.6 in squared YIQ distance) absorbs
-/// rounding of text anti-aliasing between Mesa builds; at most 0.1 % of the pixels (504 of
-/// 900×560) may exceed it, enough for a glyph edge or two, far too few to hide a changed panel
-/// or shape. The frame-time and thread-count labels vary by run and machine, so they are masked.
-fn snapshot(h: &mut Harness<'_, SinewApp>, name: &str) {
-    assert!(
-        h.state_mut().wait_for_full_render(Duration::from_secs(120)),
-        "the viewport image did not arrive"
-    );
-    h.run();
-    let masks: Vec<_> = ["ms", "thread"]
-        .iter()
-        .flat_map(|text| {
-            h.get_all_by_label_contains(text)
-                .map(|n| n.rect())
-                .collect::<Vec<_>>()
-        })
-        .collect();
-    for rect in masks {
-        h.mask(rect);
-    }
-    let options = SnapshotOptions::new().max_failed_pixels(504);
-    h.snapshot_options(name, &options);
-}
-
-/// The editor on the default creature, rendered on wgpu for snapshots.
-fn snapshot_harness() -> Harness<'static, SinewApp> {
-    let mut h = Harness::builder()
-        .with_size(SIZE)
-        .with_max_steps(64)
-        .wgpu()
-        .with_render_cursor(false)
-        .build_eframe(|cc| {
-            SinewApp::with_persisted(
-                &cc.egui_ctx,
-                Project::new(Scene::default_scene()),
-                Persisted::default(),
-            )
-        });
-    h.run();
-    h
-}
-
 #[test]
 fn snapshot_of_the_default_scene() {
     let mut h = snapshot_harness();
@@ -383,21 +314,6 @@ fn snapshot_of_a_selected_brush() {
     h.get_by_role_and_label(Role::Button, "head").click();
     h.run();
     snapshot(&mut h, "selected_brush");
-}
-
-/// A primary click at `pos`: move, press, release.
-fn click_at(h: &mut Harness<'_, SinewApp>, pos: Pos2) {
-    h.event(egui::Event::PointerMoved(pos));
-    h.run();
-    for pressed in [true, false] {
-        h.event(egui::Event::PointerButton {
-            pos,
-            button: PointerButton::Primary,
-            pressed,
-            modifiers: Modifiers::NONE,
-        });
-        h.run();
-    }
 }
 
 #[test]

@@ -5,6 +5,7 @@ use super::add_menu::kind_name;
 use super::brush_path::{self, BrushPath};
 use super::files::Purpose;
 use super::orbit::AxisView;
+use super::outliner;
 use super::project::Project;
 use eframe::egui;
 use sinew_core::brush::{Brush, Shape};
@@ -32,7 +33,7 @@ pub enum Action {
     Undo,
     /// Redo the last undone change.
     Redo,
-    /// Add a brush of this shape at the view's centre and select it.
+    /// Add a brush of this shape at the 3D cursor and select it.
     Add(Shape),
     /// Delete the selected brush.
     Delete,
@@ -44,6 +45,10 @@ pub enum Action {
     UnhideAll,
     /// Select a brush, or nothing.
     Select(Option<BrushPath>),
+    /// Add the brush to the selection as the active one, or take it out (Shift+click).
+    ToggleSelected(BrushPath),
+    /// Move a brush in the tree (an outliner drag): reorder, or into or out of a group.
+    MoveBrush(BrushPath, outliner::Drop),
     /// Frame the selected brush (the whole scene when nothing is selected).
     FrameSelected,
     /// Frame the whole scene.
@@ -114,7 +119,7 @@ impl SinewApp {
                 }
             }
             Action::Add(shape) => {
-                let brush = new_brush(scene, shape, state.camera.target);
+                let brush = new_brush(scene, shape, state.cursor);
                 scene.brushes.push(brush);
                 state.select(Some(BrushPath::top(scene.brushes.len() - 1)));
             }
@@ -144,6 +149,8 @@ impl SinewApp {
             }
             Action::UnhideAll => state.hidden.clear(),
             Action::Select(path) => state.select(path),
+            Action::ToggleSelected(path) => state.toggle_selected(path),
+            Action::MoveBrush(from, to) => outliner::move_brush(scene, state, &from, &to),
             Action::FrameSelected => {
                 let bounds = match &state.selection {
                     // A nested brush is framed through its top-level ancestor, whose transform

@@ -4,6 +4,7 @@
 
 use super::brush_path::{BrushPath, brush};
 use super::orbit::OrbitCamera;
+use super::overlays::Overlays;
 use serde::{Deserialize, Serialize};
 use sinew_core::scene::Scene;
 use sinew_core::validate::ValidationError;
@@ -42,6 +43,9 @@ pub struct Persisted {
     pub panels: Panels,
     /// Recently opened or saved files, newest first.
     pub recent: Vec<PathBuf>,
+    /// Which viewport overlays are on (missing in storage written before they existed).
+    #[serde(default)]
+    pub overlays: Overlays,
     /// How often the project is autosaved for recovery.
     #[serde(default)]
     pub autosave: super::recovery::AutosaveInterval,
@@ -50,8 +54,12 @@ pub struct Persisted {
 /// Selection, visibility, view and the messages the panels show.
 #[derive(Debug, Clone)]
 pub struct EditorState {
-    /// The selected brush.
+    /// The active brush: the one the properties panel shows and edits act on.
     pub selection: Option<BrushPath>,
+    /// Brushes selected besides the active one (Shift+click); never holds the active one.
+    pub also_selected: BTreeSet<BrushPath>,
+    /// The 3D cursor, where Add puts new brushes (Shift+right click places it).
+    pub cursor: glam::Vec3,
     /// Brushes left out of the viewport (the file still holds them).
     pub hidden: BTreeSet<BrushPath>,
     /// The viewport camera.
@@ -69,6 +77,8 @@ impl EditorState {
     pub fn for_scene(scene: &Scene, persisted: Persisted) -> Self {
         Self {
             selection: None,
+            also_selected: BTreeSet::new(),
+            cursor: glam::Vec3::ZERO,
             hidden: BTreeSet::new(),
             camera: OrbitCamera::from_camera(&scene.camera),
             persisted,
@@ -77,12 +87,41 @@ impl EditorState {
         }
     }
 
-    /// Selects `path` (or nothing), forgetting a refused value shown for the old selection.
+    /// Selects `path` alone (or nothing), forgetting a refused value shown for the old
+    /// selection.
     pub fn select(&mut self, path: Option<BrushPath>) {
+        self.set_active(path);
+        self.also_selected.clear();
+    }
+
+    /// Makes `path` the active brush, keeping the rest of the selection.
+    fn set_active(&mut self, path: Option<BrushPath>) {
         if self.selection != path {
             self.field_error = None;
         }
         self.selection = path;
+    }
+
+    /// Shift+click: adds `path` to the selection as the active brush, or, when it is selected
+    /// already, takes it out (the most recently listed other brush becomes active).
+    pub fn toggle_selected(&mut self, path: BrushPath) {
+        let was_active = self.selection.as_ref() == Some(&path);
+        if was_active || self.also_selected.remove(&path) {
+            if was_active {
+                let next = self.also_selected.pop_last();
+                self.set_active(next);
+            }
+            return;
+        }
+        if let Some(old) = self.selection.take() {
+            self.also_selected.insert(old);
+        }
+        self.set_active(Some(path));
+    }
+
+    /// Every selected brush, the active one first.
+    pub fn selected(&self) -> impl Iterator<Item = &BrushPath> {
+        self.selection.iter().chain(&self.also_selected)
     }
 
     /// Drops a selection and hidden marks that no longer name a brush of `scene` (after undo or
@@ -95,6 +134,7 @@ impl EditorState {
         {
             self.select(None);
         }
+        self.also_selected.retain(|p| brush(scene, p).is_some());
         self.hidden.retain(|p| brush(scene, p).is_some());
     }
 
@@ -111,14 +151,16 @@ impl EditorState {
     pub fn after_remove(&mut self, removed: &BrushPath) {
         let shift = |p: &BrushPath| reindex(p, removed, false);
         self.hidden = self.hidden.iter().filter_map(shift).collect();
+        self.also_selected = self.also_selected.iter().filter_map(shift).collect();
         let selection = self.selection.as_ref().and_then(shift);
-        self.select(selection);
+        self.set_active(selection);
     }
 
     /// Shifts the selection and hidden marks after a brush was inserted at `inserted`.
     pub fn after_insert(&mut self, inserted: &BrushPath) {
         let shift = |p: &BrushPath| reindex(p, inserted, true);
         self.hidden = self.hidden.iter().filter_map(shift).collect();
+        self.also_selected = self.also_selected.iter().filter_map(shift).collect();
         self.selection = self.selection.as_ref().and_then(shift);
     }
 }
@@ -167,6 +209,32 @@ mod tests {
         state.after_insert(&BrushPath::top(2));
         assert_eq!(state.hidden, [BrushPath::top(1), BrushPath::top(5)].into());
         assert_eq!(state.selection, Some(BrushPath::top(5)));
+    }
+
+    #[test]
+    fn shift_click_adds_to_and_takes_from_the_selection() {
+        let mut state = EditorState::for_scene(&Scene::default_scene(), Persisted::default());
+        state.select(Some(BrushPath::top(1)));
+        state.toggle_selected(BrushPath::top(4));
+        assert_eq!(
+            state.selection,
+            Some(BrushPath::top(4)),
+            "the added one is active"
+        );
+        assert_eq!(state.also_selected, [BrushPath::top(1)].into());
+        state.toggle_selected(BrushPath::top(4));
+        assert_eq!(
+            state.selection,
+            Some(BrushPath::top(1)),
+            "the other one takes over"
+        );
+        assert!(state.also_selected.is_empty());
+        state.toggle_selected(BrushPath::top(2));
+        state.after_remove(&BrushPath::top(0));
+        assert_eq!(state.selection, Some(BrushPath::top(1)));
+        assert_eq!(state.also_selected, [BrushPath::top(0)].into());
+        state.select(None);
+        assert_eq!(state.selected().count(), 0);
     }
 
     #[test]

@@ -91,6 +91,9 @@ pub fn menu_bar_ui(
             ui.checkbox(&mut panels.outliner, "Outliner");
             ui.checkbox(&mut panels.properties, "Properties");
             ui.checkbox(&mut panels.history, "History");
+            ui.menu_button("Overlays", |ui| {
+                super::overlays::toggles_ui(ui, &mut state.persisted.overlays);
+            });
             ui.separator();
             for (label, command, view, opposite) in [
                 ("Front", Command::FrontView, AxisView::Front, false),

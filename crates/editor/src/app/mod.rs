@@ -18,12 +18,14 @@ mod check;
 mod editor_state;
 mod file_tasks;
 mod files;
+mod gpu_viewport;
 mod history;
 mod history_panel;
 mod menu_bar;
 pub mod mirror;
 mod orbit;
 mod outliner;
+mod overlays;
 mod pick;
 mod project;
 mod properties;
@@ -38,12 +40,16 @@ pub use actions::Action;
 pub use add_menu::primitives;
 pub use brush_path::BrushPath;
 pub use editor_state::{EditorState, Panels, Persisted};
+pub use gpu_viewport::{GpuCounters, VIEWPORT_ENV, ViewportChoice};
 pub use history::{History, MAX_BYTES, MAX_STEPS};
 pub use orbit::{AxisView, OrbitCamera};
+pub use outliner::Drop;
+pub use overlays::Overlays;
 pub use project::Project;
 pub use recovery::{AutosaveInterval, Recovered};
 pub use render_worker::{RenderRequest, RenderWorker, RenderedFrame, WorkerEvent};
 pub use shortcuts::{Command, SHORTCUTS};
+pub use viewport::ShownFrame;
 
 use eframe::egui;
 use files::FileDialogs;
@@ -127,6 +133,16 @@ impl SinewApp {
     /// The editor state (selection, camera, panels).
     pub fn state(&self) -> &EditorState {
         &self.state
+    }
+
+    /// The project, to edit as a panel would (tests and benches); the frame after settles it.
+    pub fn project_mut(&mut self) -> &mut Project {
+        &mut self.project
+    }
+
+    /// The viewport image shown now and what drew it.
+    pub fn viewport_shown(&self) -> Option<&ShownFrame> {
+        self.runtime.viewport.shown()
     }
 
     /// The undo history.
@@ -328,8 +344,13 @@ impl eframe::App for SinewApp {
 }
 
 /// Opens the editor window on the scene file at `path`, or on the embedded default scene; with
-/// `exit_after_render`, closes it once the first full-resolution image is shown.
-pub fn run(path: Option<PathBuf>, exit_after_render: bool) -> anyhow::Result<()> {
+/// `exit_after_render`, closes it once the first full-resolution image is shown. `viewport`
+/// (else `$SINEW_VIEWPORT`) picks the viewport's renderer.
+pub fn run(
+    path: Option<PathBuf>,
+    exit_after_render: bool,
+    viewport: Option<ViewportChoice>,
+) -> anyhow::Result<()> {
     let project = match &path {
         Some(path) => Project::open(path)?,
         None => Project::new(Scene::default_scene()),
@@ -344,7 +365,12 @@ pub fn run(path: Option<PathBuf>, exit_after_render: bool) -> anyhow::Result<()>
         "sinew",
         options,
         Box::new(move |cc| {
-            let mut app = SinewApp::new(cc, project);
+            let choice = ViewportChoice::resolve(viewport);
+            let mut app = SinewApp::new(cc, project).with_viewport_backend(
+                &cc.egui_ctx,
+                cc.wgpu_render_state.as_ref(),
+                choice,
+            );
             if let Some(path) = path {
                 app.state.remember(path);
             }

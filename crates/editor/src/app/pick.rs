@@ -25,21 +25,7 @@ pub fn pick(
     (width, height): (u32, u32),
     (i, j): (u32, u32),
 ) -> Option<BrushPath> {
-    if !moves_nothing(scene) {
-        return None;
-    }
-    let drawn = visible_scene(scene, hidden)?;
-    let program = drawn.compile().ok()?;
-    let rays = camera.rays(width, height);
-    let (origin, dir) = (rays.origin(), rays.direction(i, j));
-    let hit = trace(
-        |p| program.distance(p),
-        program.lipschitz,
-        origin,
-        dir,
-        scene.render.max_distance,
-        rays.pixel_angle(),
-    )?;
+    let hit = surface_point(scene, hidden, camera, (width, height), (i, j))?;
     (0..scene.brushes.len())
         .map(BrushPath::top)
         .filter(|path| !hidden.contains(path))
@@ -50,6 +36,31 @@ pub fn pick(
         })
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, path)| path)
+}
+
+/// The surface point seen at pixel (`i`, `j`) of a `width` × `height` view through `camera`
+/// (hidden brushes left out); `None` where the ray misses, or when the scene is deformed.
+pub fn surface_point(
+    scene: &Scene,
+    hidden: &BTreeSet<BrushPath>,
+    camera: &Camera,
+    (width, height): (u32, u32),
+    (i, j): (u32, u32),
+) -> Option<Vec3> {
+    if !moves_nothing(scene) {
+        return None;
+    }
+    let drawn = visible_scene(scene, hidden)?;
+    let program = drawn.compile().ok()?;
+    let rays = camera.rays(width, height);
+    trace(
+        |p| program.distance(p),
+        program.lipschitz,
+        rays.origin(),
+        rays.direction(i, j),
+        scene.render.max_distance,
+        rays.pixel_angle(),
+    )
 }
 
 /// The first point along `origin + t·dir` where `field` is within a pixel's footprint of zero.

@@ -6,8 +6,11 @@
 //! back as a [`WorkerEvent`]. Every new request cancels the one in flight through its
 //! [`CancelToken`], and the worker skips straight to the newest request waiting.
 
+use super::overlays::{FrameOverlay, HullWire, Overlays, worker_image};
 use sinew_core::camera::Camera;
 use sinew_core::deform::{Deformer, SharedWeights};
+use sinew_core::hull::HullMesh;
+use sinew_core::image::Render;
 use sinew_core::live::{
     CompiledScene, CpuTracer, HullStages, Quality, TraceError, Tracer, Viewport,
 };
@@ -37,6 +40,19 @@ pub struct RenderRequest {
     pub width: u32,
     /// Height of the view in physical pixels.
     pub height: u32,
+    /// The overlays the worker draws ([`Overlays::for_worker`]): a change of these alone
+    /// recolours the last full-resolution render without tracing again.
+    pub overlays: Overlays,
+}
+
+impl RenderRequest {
+    /// Whether `other` asks for the same trace (scene, camera, size), whatever its overlays.
+    fn same_trace(&self, other: &RenderRequest) -> bool {
+        self.camera == other.camera
+            && self.width == other.width
+            && self.height == other.height
+            && self.scene == other.scene
+    }
 }
 
 /// One finished image of a request.
@@ -54,6 +70,8 @@ pub struct RenderedFrame {
     pub evals_per_pixel: f64,
     /// The method that drew it (`undeformed`, `nlst`).
     pub method: &'static str,
+    /// What the overlays need of it (legend ranges, the hull's edges).
+    pub overlay: FrameOverlay,
 }
 
 /// What the worker sends back.
@@ -173,10 +191,70 @@ struct Compiled {
     compiled: CompiledScene,
 }
 
+/// The last full-resolution render, kept to recolour it when only the overlays change.
+struct LastFull {
+    request: RenderRequest,
+    render: Render,
+    elapsed: Duration,
+    method: &'static str,
+    hull: Option<Arc<HullMesh>>,
+}
+
+/// The hull's wireframe, rebuilt only when the hull changed.
+#[derive(Default)]
+struct WireCache {
+    hull: Option<Arc<HullMesh>>,
+    wire: Option<Arc<HullWire>>,
+}
+
+impl WireCache {
+    fn wire(&mut self, hull: &Arc<HullMesh>) -> Arc<HullWire> {
+        match (&self.hull, &self.wire) {
+            (Some(h), Some(w)) if Arc::ptr_eq(h, hull) => w.clone(),
+            _ => {
+                let wire = Arc::new(HullWire::of(hull));
+                self.hull = Some(hull.clone());
+                self.wire = Some(wire.clone());
+                wire
+            }
+        }
+    }
+}
+
+/// The frame of `render` for `job` at `downscale`, coloured for the job's overlays.
+fn frame_of(
+    job: &Job,
+    render: &Render,
+    downscale: u32,
+    elapsed: Duration,
+    method: &'static str,
+    hull: Option<&Arc<HullMesh>>,
+    wires: &mut WireCache,
+) -> RenderedFrame {
+    let pixels = (render.width as usize * render.height as usize).max(1);
+    let evals: u64 = render.evals.iter().map(|&e| u64::from(e)).sum();
+    // A preview is traced through the same camera at a smaller size.
+    let (image, mut overlay) = worker_image(render, &job.request.camera, job.request.overlays);
+    if job.request.overlays.hull {
+        overlay.hull = hull.map(|h| wires.wire(h));
+    }
+    RenderedFrame {
+        request: job.id,
+        image,
+        downscale,
+        elapsed,
+        evals_per_pixel: evals as f64 / pixels as f64,
+        method,
+        overlay,
+    }
+}
+
 fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn Fn()) {
     let mut hulls = HullStages::new(CurveOptions::default());
     let mut hull_resolution = None;
     let mut current: Option<Compiled> = None;
+    let mut last_full: Option<LastFull> = None;
+    let mut wires = WireCache::default();
     while let Ok(mut job) = jobs.recv() {
         // Only the newest request matters.
         while let Ok(newer) = jobs.try_recv() {
@@ -186,6 +264,27 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             continue;
         }
         let start = Instant::now();
+        if let Some(last) = last_full
+            .as_mut()
+            .filter(|l| l.request.same_trace(&job.request))
+        {
+            // Only the overlays changed: recolour the kept render.
+            let frame = frame_of(
+                &job,
+                &last.render,
+                1,
+                last.elapsed,
+                last.method,
+                last.hull.as_ref(),
+                &mut wires,
+            );
+            last.request = job.request.clone();
+            if events.send(WorkerEvent::Frame(frame)).is_err() {
+                return;
+            }
+            repaint();
+            continue;
+        }
         let Some(scene) = job.request.scene.clone() else {
             let frame = background_frame(&job);
             if events.send(WorkerEvent::Frame(frame)).is_err() {
@@ -238,20 +337,32 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             let control = RenderControl::silent().cancelled_by(&job.cancel);
             let event = match CpuTracer.trace(&c.compiled, &mut hulls, &view, &control) {
                 Ok(result) => {
-                    let r = &result.render;
-                    let pixels = (r.width as usize * r.height as usize).max(1);
-                    let evals: u64 = r.evals.iter().map(|&e| u64::from(e)).sum();
-                    WorkerEvent::Frame(RenderedFrame {
-                        request: job.id,
-                        image: eframe::egui::ColorImage::from_rgb(
-                            [r.width as usize, r.height as usize],
-                            &r.to_srgb8(),
-                        ),
+                    // The curved methods' hull, from the stages the trace just used (cached).
+                    let hull = (c.method != Method::Undeformed)
+                        .then(|| hulls.curved(&c.compiled, &view).ok())
+                        .flatten()
+                        .map(|(hull, _)| hull);
+                    let elapsed = start.elapsed();
+                    let method = c.method.name();
+                    let frame = frame_of(
+                        &job,
+                        &result.render,
                         downscale,
-                        elapsed: start.elapsed(),
-                        evals_per_pixel: evals as f64 / pixels as f64,
-                        method: c.method.name(),
-                    })
+                        elapsed,
+                        method,
+                        hull.as_ref(),
+                        &mut wires,
+                    );
+                    if downscale == 1 {
+                        last_full = Some(LastFull {
+                            request: job.request.clone(),
+                            render: result.render,
+                            elapsed,
+                            method,
+                            hull,
+                        });
+                    }
+                    WorkerEvent::Frame(frame)
                 }
                 Err(TraceError::Cancelled) => break,
                 Err(e) => WorkerEvent::Failed {
@@ -296,7 +407,7 @@ pub(super) fn moves_nothing(scene: &Scene) -> bool {
 /// What the viewport draws of `scene`: with `undeformed` when nothing is deformed (the
 /// deformers dropped, so skins need no weights), else with `nlst` and the skins' weights, from
 /// the cache or computed here on the worker.
-fn prepare(scene: &Scene) -> Result<(Method, Scene, Vec<SharedWeights>), String> {
+pub(super) fn prepare(scene: &Scene) -> Result<(Method, Scene, Vec<SharedWeights>), String> {
     if moves_nothing(scene) {
         let mut plain = scene.clone();
         plain.deformers.clear();
@@ -347,6 +458,7 @@ fn background_frame(job: &Job) -> RenderedFrame {
         elapsed: Duration::ZERO,
         evals_per_pixel: 0.0,
         method: "none",
+        overlay: FrameOverlay::default(),
     }
 }
 
@@ -360,6 +472,7 @@ mod tests {
             scene: Some(Arc::new(scene)),
             width: size,
             height: size,
+            overlays: Overlays::default().for_worker(),
         }
     }
 
@@ -438,6 +551,7 @@ mod tests {
             camera: Camera::default(),
             width: 32,
             height: 32,
+            overlays: Overlays::default(),
         });
         let Some(WorkerEvent::Frame(f)) = worker.recv_timeout(Duration::from_secs(10)) else {
             panic!("no frame")

@@ -6,6 +6,8 @@
 use super::actions::Action;
 use super::brush_path::visible_scene;
 use super::editor_state::EditorState;
+use super::gpu_viewport::GpuViewport;
+use super::overlays::{self, BoundsCache, FrameOverlay, PaintInput, Projection, place_cursor};
 use super::pick::pick;
 use super::render_worker::{RenderRequest, RenderWorker, RenderedFrame, WorkerEvent};
 use eframe::egui;
@@ -28,10 +30,13 @@ pub struct ShownFrame {
     pub size: [usize; 2],
     /// How long it took.
     pub elapsed: Duration,
-    /// Mean S evaluations per traced pixel.
-    pub evals_per_pixel: f64,
+    /// Mean S evaluations per traced pixel (`None` from the GPU viewport, which does not read
+    /// its frames back).
+    pub evals_per_pixel: Option<f64>,
     /// The method that drew it.
     pub method: &'static str,
+    /// What the overlays need of it.
+    pub overlay: FrameOverlay,
 }
 
 /// The viewport's runtime resources: the worker, the texture and what was asked of them.
@@ -44,6 +49,9 @@ pub struct ViewportRuntime {
     error: Option<String>,
     sent: Option<RenderRequest>,
     size_px: [u32; 2],
+    bounds: BoundsCache,
+    /// The GPU viewport, where it draws instead of the worker.
+    gpu: Option<GpuViewport>,
 }
 
 impl ViewportRuntime {
@@ -57,21 +65,49 @@ impl ViewportRuntime {
             error: None,
             sent: None,
             size_px: [0, 0],
+            bounds: BoundsCache::default(),
+            gpu: None,
         }
+    }
+
+    /// Draws on the GPU viewport from now on (the worker stays idle).
+    pub fn use_gpu(&mut self, gpu: GpuViewport) {
+        self.gpu = Some(gpu);
+    }
+
+    /// The GPU viewport, where it draws.
+    pub fn gpu(&self) -> Option<&GpuViewport> {
+        self.gpu.as_ref()
+    }
+
+    /// The backend that draws, for the status bar.
+    pub fn backend_text(&self) -> String {
+        self.gpu.as_ref().map_or_else(super::status_bar::backend_text, |g| {
+            g.backend_text().to_owned()
+        })
     }
 
     /// The image shown now.
     pub fn shown(&self) -> Option<&ShownFrame> {
-        self.shown.as_ref()
+        match &self.gpu {
+            Some(gpu) => gpu.shown(),
+            None => self.shown.as_ref(),
+        }
     }
 
     /// Why the latest request drew nothing, if it failed.
     pub fn error(&self) -> Option<&str> {
-        self.error.as_deref()
+        match &self.gpu {
+            Some(gpu) => gpu.error(),
+            None => self.error.as_deref(),
+        }
     }
 
     /// Whether the shown image is the full-resolution one of the newest request.
     pub fn is_refined(&self) -> bool {
+        if let Some(gpu) = &self.gpu {
+            return gpu.is_refined();
+        }
         self.shown
             .as_ref()
             .is_some_and(|s| s.request == self.worker.latest() && s.downscale == 1)
@@ -84,6 +120,9 @@ impl ViewportRuntime {
 
     /// Takes the worker's events and uploads the newest image as the texture.
     pub fn poll(&mut self, ctx: &egui::Context) {
+        if let Some(gpu) = &mut self.gpu {
+            gpu.poll();
+        }
         while let Some(event) = self.worker.try_recv() {
             self.accept(event);
         }
@@ -126,8 +165,9 @@ impl ViewportRuntime {
             downscale: frame.downscale,
             size: frame.image.size,
             elapsed: frame.elapsed,
-            evals_per_pixel: frame.evals_per_pixel,
+            evals_per_pixel: Some(frame.evals_per_pixel),
             method: frame.method,
+            overlay: frame.overlay,
         });
         self.next_image = Some(frame.image);
     }
@@ -140,11 +180,21 @@ impl ViewportRuntime {
             return;
         }
         let camera = fit_width(state.camera.camera(), width, height);
+        if let Some(gpu) = &mut self.gpu {
+            let drawn = visible_scene(scene, &state.hidden).map(Arc::new);
+            gpu.request(drawn, camera, width, height);
+            return;
+        }
+        let overlays = state.persisted.overlays.for_worker();
         let unchanged = self.sent.as_ref().is_some_and(|s| {
-            s.camera == camera && s.width == width && s.height == height && {
-                let drawn = visible_scene(scene, &state.hidden);
-                s.scene.as_deref() == drawn.as_ref()
-            }
+            s.camera == camera
+                && s.width == width
+                && s.height == height
+                && s.overlays == overlays
+                && {
+                    let drawn = visible_scene(scene, &state.hidden);
+                    s.scene.as_deref() == drawn.as_ref()
+                }
         });
         if unchanged {
             return;
@@ -154,6 +204,7 @@ impl ViewportRuntime {
             camera,
             width,
             height,
+            overlays,
         };
         self.sent = Some(request.clone());
         self.worker.submit(request);
@@ -161,6 +212,10 @@ impl ViewportRuntime {
 
     /// Blocks until the newest request's full-resolution image arrived or `timeout` passed.
     pub fn wait_for_full(&mut self, timeout: Duration) -> bool {
+        if self.gpu.is_some() {
+            // GPU frames are recorded as the UI renders: waiting here would never see one.
+            return self.is_refined();
+        }
         let deadline = Instant::now() + timeout;
         while !self.is_refined() {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -208,32 +263,45 @@ pub fn viewport_ui(
     ];
     navigate(ui, &response, rect, state);
     let mut action = None;
-    let alt = ui.input(|i| i.modifiers.alt);
+    let modifiers = ui.input(|i| i.modifiers);
+    let [w, h] = runtime.size_px;
+    let camera = fit_width(state.camera.camera(), w, h);
+    let pixel_at = |pos: egui::Pos2| {
+        let px = (pos - rect.min) * ppp;
+        (
+            (px.x.max(0.0) as u32).min(w.saturating_sub(1)),
+            (px.y.max(0.0) as u32).min(h.saturating_sub(1)),
+        )
+    };
     if let Some(pos) = response
         .clicked()
         .then(|| response.interact_pointer_pos())
         .flatten()
-        .filter(|_| !alt)
+        .filter(|_| !modifiers.alt)
     {
-        let [w, h] = runtime.size_px;
-        let px = (pos - rect.min) * ppp;
-        let pixel = (
-            (px.x.max(0.0) as u32).min(w.saturating_sub(1)),
-            (px.y.max(0.0) as u32).min(h.saturating_sub(1)),
-        );
-        let camera = fit_width(state.camera.camera(), w, h);
-        action = Some(Action::Select(pick(
-            scene,
-            &state.hidden,
-            &camera,
-            (w, h),
-            pixel,
-        )));
+        let picked = pick(scene, &state.hidden, &camera, (w, h), pixel_at(pos));
+        action = match picked {
+            Some(path) if modifiers.shift => Some(Action::ToggleSelected(path)),
+            // Shift+click on the background keeps the selection.
+            None if modifiers.shift => None,
+            picked => Some(Action::Select(picked)),
+        };
+    }
+    if let Some(pos) = response
+        .secondary_clicked()
+        .then(|| response.interact_pointer_pos())
+        .flatten()
+        .filter(|_| modifiers.shift)
+    {
+        let at = pixel_at(pos);
+        state.cursor = place_cursor(scene, &state.hidden, &camera, (w, h), at, state.cursor);
     }
 
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
-    if let Some(texture) = &runtime.texture {
+    if let Some(gpu) = &runtime.gpu {
+        gpu.paint(&painter, rect);
+    } else if let Some(texture) = &runtime.texture {
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
         painter.image(texture.id(), rect, uv, egui::Color32::WHITE);
     }
@@ -250,7 +318,17 @@ pub fn viewport_ui(
         egui::FontId::proportional(13.0),
         egui::Color32::from_gray(230),
     );
-    axes_ui(&painter, rect, &state.camera.camera());
+    let input = PaintInput {
+        scene,
+        state,
+        projection: Projection::new(&camera, rect),
+        frame: runtime.shown.as_ref().map(|s| (&s.overlay, s.method)),
+    };
+    overlays::paint(ui, rect, &input, &mut runtime.bounds);
+    if state.persisted.overlays.axes {
+        axes_ui(&painter, rect, &state.camera.camera());
+    }
+    overlays::popover_ui(ui, rect, &mut state.persisted.overlays);
     action
 }
 

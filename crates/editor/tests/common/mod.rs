@@ -52,6 +52,8 @@ pub fn click_with(
     h.event(egui::Event::PointerMoved(pos));
     h.event(egui::Event::ModifiersChanged(modifiers));
     h.run();
+    // One frame between press and release: a press held longer than egui's click time (while
+    // frames keep coming for a refining image) would not be a click.
     for pressed in [true, false] {
         h.event(egui::Event::PointerButton {
             pos,
@@ -59,8 +61,9 @@ pub fn click_with(
             pressed,
             modifiers,
         });
-        h.run();
+        h.step();
     }
+    h.run();
     h.event(egui::Event::ModifiersChanged(Modifiers::NONE));
     h.run();
 }
