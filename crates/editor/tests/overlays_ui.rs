@@ -158,6 +158,15 @@ fn drag_row(h: &mut Harness<'_, SinewApp>, from: &str, to: Pos2) {
     h.run();
 }
 
+/// The brushes of the creature's claws group.
+fn claws_children(scene: &Scene) -> Vec<sinew_core::brush::Brush> {
+    let claws = scene.brushes.iter().find(|b| b.name == "claws").unwrap();
+    let Shape::Group { brushes } = &claws.shape else {
+        panic!("claws is a group")
+    };
+    brushes.clone()
+}
+
 #[test]
 fn a_drag_in_the_outliner_reorders_and_re_parents_and_undo_restores() {
     // The creature with its claws group moved up, so that every row dragged over is in view.
@@ -185,27 +194,12 @@ fn a_drag_in_the_outliner_reorders_and_re_parents_and_undo_restores() {
     assert_eq!(steps, 1, "the drag is one undo step");
 
     // Onto the middle of the claws group's row: into the group, last.
-    let claws = moved
-        .brushes
-        .iter()
-        .position(|b| b.name == "claws")
-        .unwrap();
-    let Shape::Group { brushes } = &moved.brushes[claws].shape else {
-        panic!("claws is a group")
-    };
-    let children = brushes.len();
+    let children = claws_children(&moved).len();
     let claws_row = h.get_by_role_and_label(Role::Button, "claws").rect();
     drag_row(&mut h, "head", claws_row.center());
     let inside = scene(&h);
     assert!(inside.brushes.iter().all(|b| b.name != "head"));
-    let claws = inside
-        .brushes
-        .iter()
-        .position(|b| b.name == "claws")
-        .unwrap();
-    let Shape::Group { brushes } = &inside.brushes[claws].shape else {
-        panic!("claws is a group")
-    };
+    let brushes = claws_children(&inside);
     assert_eq!(brushes.len(), children + 1);
     assert_eq!(brushes[children].name, "head");
     assert_eq!(h.state().history().undo_len(), 2);

@@ -82,9 +82,11 @@ impl ViewportRuntime {
 
     /// The backend that draws, for the status bar.
     pub fn backend_text(&self) -> String {
-        self.gpu.as_ref().map_or_else(super::status_bar::backend_text, |g| {
-            g.backend_text().to_owned()
-        })
+        self.gpu
+            .as_ref()
+            .map_or_else(super::status_bar::backend_text, |g| {
+                g.backend_text().to_owned()
+            })
     }
 
     /// The image shown now.
@@ -321,7 +323,7 @@ pub fn viewport_ui(
     let input = PaintInput {
         scene,
         state,
-        projection: Projection::new(&camera, rect),
+        projection: Projection::new(&camera, [w, h], rect),
         frame: runtime.shown.as_ref().map(|s| (&s.overlay, s.method)),
     };
     overlays::paint(ui, rect, &input, &mut runtime.bounds);

@@ -125,20 +125,42 @@ pub fn worker_image(
 /// The View → Overlays menu and the viewport popover: one checkbox per overlay.
 pub fn toggles_ui(ui: &mut egui::Ui, overlays: &mut Overlays) {
     let before = *overlays;
-    ui.checkbox(&mut overlays.heatmap, "S-evaluation heatmap")
-        .on_hover_text("S evaluations per pixel of the visibility trace, in colour");
-    ui.checkbox(&mut overlays.termination, "Termination reasons")
-        .on_hover_text("Why each pixel's trace stopped, in colour");
-    ui.checkbox(&mut overlays.hull, "Hull wireframe")
-        .on_hover_text("The deformed hull the curved rays start from (deformed scenes)");
-    ui.checkbox(&mut overlays.bounds, "Brush bounds")
-        .on_hover_text("Every brush's bounding box");
-    ui.checkbox(&mut overlays.cursor, "3D cursor")
-        .on_hover_text("Where Add puts new brushes; Shift+right click places it");
-    ui.checkbox(&mut overlays.grid, "Ground grid")
-        .on_hover_text("The y = 0 plane, 1 unit squares");
-    ui.checkbox(&mut overlays.axes, "Axes")
-        .on_hover_text("The world axes in the corner");
+    let toggles = [
+        (
+            &mut overlays.heatmap,
+            "S-evaluation heatmap",
+            "S evaluations per pixel of the visibility trace, in colour",
+        ),
+        (
+            &mut overlays.termination,
+            "Termination reasons",
+            "Why each pixel's trace stopped, in colour",
+        ),
+        (
+            &mut overlays.hull,
+            "Hull wireframe",
+            "The deformed hull the curved rays start from (deformed scenes)",
+        ),
+        (
+            &mut overlays.bounds,
+            "Brush bounds",
+            "Every brush's bounding box",
+        ),
+        (
+            &mut overlays.cursor,
+            "3D cursor",
+            "Where Add puts new brushes; Shift+right click places it",
+        ),
+        (
+            &mut overlays.grid,
+            "Ground grid",
+            "The y = 0 plane, 1 unit squares",
+        ),
+        (&mut overlays.axes, "Axes", "The world axes in the corner"),
+    ];
+    for (on, label, hover) in toggles {
+        ui.checkbox(on, label).on_hover_text(hover);
+    }
     // The two image overlays replace the shaded image: turning one on turns the other off.
     if overlays.heatmap && !before.heatmap {
         overlays.termination = false;

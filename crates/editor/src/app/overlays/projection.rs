@@ -1,71 +1,65 @@
-//! World points to viewport points, with the same pinhole model the tracers use
-//! (`sinew_core::camera`), so painted overlays line up with the traced image.
+//! World points to viewport points for the painted overlays: the transform gizmo's
+//! [`View`] (the render worker's pinhole, so overlays line up with the traced image), with
+//! segments clipped at the near plane.
 
+use crate::app::transform::math::View;
 use eframe::egui;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use sinew_core::camera::Camera;
 
 /// Points closer to the eye than this (along the view) are clipped away.
 const NEAR: f32 = 1e-3;
 
-/// The viewport camera's frame and the rectangle its image fills.
+/// The viewport camera's projection onto the rectangle its image fills.
 #[derive(Debug, Clone, Copy)]
 pub struct Projection {
+    view: View,
     eye: Vec3,
-    forward: Vec3,
-    right: Vec3,
-    up: Vec3,
-    tan_half: f32,
-    rect: egui::Rect,
 }
 
 impl Projection {
-    /// The projection of `camera` (already fitted to the view) onto `rect`.
-    pub fn new(camera: &Camera, rect: egui::Rect) -> Self {
-        let forward = (camera.target - camera.eye).normalize();
-        let right = forward.cross(camera.up).normalize();
-        let up = right.cross(forward);
+    /// The projection of `camera` (already fitted to the view), traced at `pixels`, onto
+    /// `rect`.
+    pub fn new(camera: &Camera, pixels: [u32; 2], rect: egui::Rect) -> Self {
+        let view = View::new(
+            camera,
+            pixels,
+            Vec2::new(rect.min.x, rect.min.y),
+            Vec2::new(rect.width(), rect.height()),
+        );
         Self {
+            view,
             eye: camera.eye,
-            forward,
-            right,
-            up,
-            tan_half: (camera.fov_y.to_radians() * 0.5).tan(),
-            rect,
         }
     }
 
-    /// The point `p` in camera coordinates: (right, up, along the view).
-    fn view(&self, p: Vec3) -> Vec3 {
-        let v = p - self.eye;
-        Vec3::new(v.dot(self.right), v.dot(self.up), v.dot(self.forward))
-    }
-
-    fn screen(&self, v: Vec3) -> egui::Pos2 {
-        let aspect = self.rect.width() / self.rect.height().max(1.0);
-        let x = v.x / (v.z * self.tan_half * aspect);
-        let y = v.y / (v.z * self.tan_half);
-        self.rect.center() + egui::vec2(x, -y) * (self.rect.size() * 0.5)
+    fn depth(&self, p: Vec3) -> f32 {
+        (p - self.eye).dot(self.view.forward())
     }
 
     /// Where `p` appears, or `None` behind the eye.
     pub fn point(&self, p: Vec3) -> Option<egui::Pos2> {
-        let v = self.view(p);
-        (v.z > NEAR).then(|| self.screen(v))
+        if self.depth(p) <= NEAR {
+            return None;
+        }
+        self.view.project(p).map(|v| egui::pos2(v.x, v.y))
     }
 
     /// The visible part of the segment from `a` to `b` (clipped at the near plane).
     pub fn segment(&self, a: Vec3, b: Vec3) -> Option<[egui::Pos2; 2]> {
-        let (mut va, mut vb) = (self.view(a), self.view(b));
-        if va.z <= NEAR && vb.z <= NEAR {
+        let (da, db) = (self.depth(a) - 2.0 * NEAR, self.depth(b) - 2.0 * NEAR);
+        if da <= 0.0 && db <= 0.0 {
             return None;
         }
-        if va.z <= NEAR {
-            va = vb + (va - vb) * ((vb.z - NEAR) / (vb.z - va.z));
-        } else if vb.z <= NEAR {
-            vb = va + (vb - va) * ((va.z - NEAR) / (va.z - vb.z));
-        }
-        Some([self.screen(va), self.screen(vb)])
+        let cut = |inside: Vec3, outside: Vec3, di: f32, d_o: f32| {
+            inside + (outside - inside) * (di / (di - d_o))
+        };
+        let (a, b) = match (da > 0.0, db > 0.0) {
+            (true, true) => (a, b),
+            (false, _) => (cut(b, a, db, da), b),
+            (_, false) => (a, cut(a, b, da, db)),
+        };
+        Some([self.point(a)?, self.point(b)?])
     }
 }
 
@@ -83,7 +77,7 @@ mod tests {
         };
         let (w, h) = (200u32, 100u32);
         let rect = egui::Rect::from_min_size(egui::pos2(10.0, 20.0), egui::vec2(200.0, 100.0));
-        let projection = Projection::new(&camera, rect);
+        let projection = Projection::new(&camera, [w, h], rect);
         let rays = camera.rays(w, h);
         for (i, j) in [(0, 0), (37, 81), (199, 99), (100, 50)] {
             let p = rays.origin() + rays.direction(i, j) * 3.7;
