@@ -22,6 +22,8 @@ use std::sync::Arc;
 mod cli;
 #[path = "gltf/export.rs"]
 mod export;
+#[path = "gltf/hostile.rs"]
+mod hostile;
 #[path = "gltf/import.rs"]
 mod import;
 

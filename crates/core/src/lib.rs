@@ -22,6 +22,7 @@ pub mod image;
 pub mod ir;
 pub mod live;
 pub mod noise;
+pub mod read;
 pub mod rig;
 pub mod scene;
 pub mod trace;

@@ -21,7 +21,7 @@ pub use bend::Bend;
 pub use ffd::Ffd;
 pub use kelvinlet::{DEFAULT_DECAY_TOLERANCE, Falloff, Kelvinlet, KelvinletBrush, Normalization};
 pub use newton::{Inverse, InvertError, NewtonOptions, invert};
-pub use skin::{Joint, MIN_BONE_LENGTH, Pose, Skin, SkinDeformer, SkinError, SkinMode};
+pub use skin::{Joint, MAX_JOINTS, MIN_BONE_LENGTH, Pose, Skin, SkinDeformer, SkinError, SkinMode};
 pub use stack::{DeformerStack, SharedWeights, StackError};
 pub use twist::Twist;
 pub use weights::{GridWeights, GridWeightsError, JointWeight, MAX_NODE_INFLUENCES, WeightField};

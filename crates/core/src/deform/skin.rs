@@ -173,6 +173,11 @@ impl Validate for Pose {
     }
 }
 
+/// Most joints a skin may have: more than any rig sinew is meant for (the sample fox has 24), and
+/// the bound on the work and memory that skinning weights take per grid node. Scene loading and
+/// glTF import both refuse more.
+pub const MAX_JOINTS: usize = 256;
+
 /// Bones shorter than this (a child's rest offset from its parent) are an error: a bone of
 /// zero length has no direction to weigh space along.
 pub const MIN_BONE_LENGTH: f32 = 1e-5;
@@ -180,6 +185,12 @@ pub const MIN_BONE_LENGTH: f32 = 1e-5;
 impl Validate for Skin {
     fn validate(&self, path: &FieldPath) -> Result<(), ValidationError> {
         let joints = path.field("joints");
+        if self.joints.len() > MAX_JOINTS {
+            return Err(joints.error(format!(
+                "a skin may have at most {MAX_JOINTS} joints, found {}",
+                self.joints.len()
+            )));
+        }
         for (index, joint) in self.joints.iter().enumerate() {
             let at = joints.index(index);
             if joint.name.trim().is_empty() {

@@ -5,11 +5,13 @@ use std::collections::BTreeMap;
 
 use glam::{Quat, Vec3};
 
+use super::checks::{Expected, FLOATS, FLOATS_OR_NORMALIZED, check_accessor};
 use super::import::ImportError;
 use super::skeleton::Skeleton;
 use super::source::GltfFile;
 use super::warning::ImportWarning;
 use crate::rig::{Clip, Interpolation, MAX_TRACK_KEYS, Track};
+use ::gltf::accessor::Dimensions;
 use ::gltf::animation::{Interpolation as GltfInterpolation, Property, util::ReadOutputs};
 
 /// One channel's keys, mapped to sinew's local joint space.
@@ -68,6 +70,30 @@ pub(super) fn read_clips(
                 what: what.clone(),
                 reason,
             };
+            let sampler = channel.sampler();
+            check_accessor(
+                &sampler.input(),
+                Expected {
+                    dimensions: Dimensions::Scalar,
+                    types: FLOATS,
+                },
+            )
+            .map_err(&bad)?;
+            let output = match channel.target().property() {
+                Property::Translation | Property::Scale => Expected {
+                    dimensions: Dimensions::Vec3,
+                    types: FLOATS,
+                },
+                Property::Rotation => Expected {
+                    dimensions: Dimensions::Vec4,
+                    types: FLOATS_OR_NORMALIZED,
+                },
+                Property::MorphTargetWeights => Expected {
+                    dimensions: Dimensions::Scalar,
+                    types: FLOATS_OR_NORMALIZED,
+                },
+            };
+            check_accessor(&sampler.output(), output).map_err(&bad)?;
             let reader = channel.reader(|b| file.buffer_data(b));
             let times: Vec<f32> = reader
                 .read_inputs()

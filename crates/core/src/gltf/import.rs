@@ -82,6 +82,23 @@ pub enum ImportError {
         /// The skin index.
         skin: usize,
     },
+    /// The path names a FIFO, a device, a folder or another non-regular file.
+    #[error("{file}: {kind} is not read; give a regular .gltf or .glb file")]
+    NotAFile {
+        /// The path.
+        file: String,
+        /// What it is instead.
+        kind: &'static str,
+    },
+    /// The document's graph breaks a rule the readers rely on (a node with two parents, a
+    /// channel targeting a missing node, too many joints, …).
+    #[error("{file}: {reason}")]
+    Graph {
+        /// The file.
+        file: String,
+        /// What is wrong, naming the node, skin or channel.
+        reason: String,
+    },
     /// The node tree is not a tree (a node is its own ancestor).
     #[error("{file}: the node hierarchy has a cycle through node {node}")]
     Cycle {

@@ -9,6 +9,7 @@
 //! animations (`export`, `skinning`). The mapping rules are in `docs/gltf.md`.
 
 mod base64;
+mod checks;
 mod clips;
 mod export;
 mod glb;

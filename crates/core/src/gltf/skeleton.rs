@@ -9,10 +9,12 @@ use std::collections::HashMap;
 
 use glam::{DMat4, DQuat, DVec3, Quat, Vec3};
 
+use super::checks::{Expected, FLOATS, check_accessor};
 use super::import::ImportError;
 use super::source::GltfFile;
 use super::warning::ImportWarning;
 use crate::deform::{Joint, MIN_BONE_LENGTH, Pose, Skin};
+use ::gltf::accessor::Dimensions;
 
 /// Scales within this of 1 (per axis) count as no scale.
 const SCALE_TOLERANCE: f64 = 1e-3;
@@ -343,6 +345,16 @@ fn read_binds(
         what: what.clone(),
         reason,
     };
+    if let Some(accessor) = skin.inverse_bind_matrices() {
+        check_accessor(
+            &accessor,
+            Expected {
+                dimensions: Dimensions::Mat4,
+                types: FLOATS,
+            },
+        )
+        .map_err(&bad)?;
+    }
     let reader = skin.reader(|b| file.buffer_data(b));
     let matrices: Vec<[[f32; 4]; 4]> = reader
         .read_inverse_bind_matrices()

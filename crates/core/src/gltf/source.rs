@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::base64;
 use super::import::ImportError;
+use crate::read::{ReadError, read_bounded};
 
 /// Most bytes an import reads: the file plus every external buffer it names (256 MiB).
 pub const MAX_GLTF_BYTES: u64 = 256 * 1024 * 1024;
@@ -32,19 +33,24 @@ impl GltfFile {
             file: file.clone(),
             error,
         };
-        let bytes = std::fs::metadata(path).map_err(io)?.len();
-        if bytes > max_bytes {
-            return Err(ImportError::TooLarge {
-                file,
+        let data = read_bounded(path, max_bytes).map_err(|e| match e {
+            ReadError::Io(error) => io(error),
+            ReadError::NotAFile(kind) => ImportError::NotAFile {
+                file: file.clone(),
+                kind,
+            },
+            ReadError::TooLarge { bytes, limit } => ImportError::TooLarge {
+                file: file.clone(),
                 bytes,
-                limit: max_bytes,
-            });
-        }
-        let data = std::fs::read(path).map_err(io)?;
+                limit,
+            },
+        })?;
+        let bytes = data.len() as u64;
         let gltf = ::gltf::Gltf::from_slice(&data).map_err(|e| ImportError::Parse {
             file: file.clone(),
             message: e.to_string(),
         })?;
+        super::checks::check_document(&file, &gltf.document)?;
         let folder = path.parent().unwrap_or(Path::new("."));
         let mut total = bytes;
         let mut blob = gltf.blob;
@@ -68,20 +74,19 @@ impl GltfFile {
                         })?;
                         base64::decode(payload).map_err(|e| bad(e.to_string()))?
                     } else {
-                        let external = external_path(folder, uri).map_err(bad)?;
-                        let size = std::fs::metadata(&external)
-                            .map_err(|e| bad(format!("{}: {e}", external.display())))?
-                            .len();
-                        total += size;
-                        if total > max_bytes {
-                            return Err(ImportError::TooLarge {
-                                file,
-                                bytes: total,
-                                limit: max_bytes,
-                            });
-                        }
-                        std::fs::read(&external)
-                            .map_err(|e| bad(format!("{}: {e}", external.display())))?
+                        let external = external_path(folder, uri).map_err(&bad)?;
+                        let contents = read_bounded(&external, max_bytes.saturating_sub(total)).map_err(|e| {
+                            match e {
+                                ReadError::TooLarge { bytes, .. } => ImportError::TooLarge {
+                                    file: file.clone(),
+                                    bytes: total + bytes,
+                                    limit: max_bytes,
+                                },
+                                e => bad(format!("{}: {e}", external.display())),
+                            }
+                        })?;
+                        total += contents.len() as u64;
+                        contents
                     }
                 }
             };
@@ -132,7 +137,22 @@ fn external_path(folder: &Path, uri: &str) -> Result<PathBuf, String> {
             "external buffer {uri:?}: the path must stay inside the file's folder"
         ));
     }
-    Ok(folder.join(relative))
+    let joined = folder.join(relative);
+    // The text stays inside; a symlink on the way may still lead out. Compare where both
+    // really are.
+    let real_folder = folder
+        .canonicalize()
+        .map_err(|e| format!("{}: {e}", folder.display()))?;
+    let real = joined
+        .canonicalize()
+        .map_err(|e| format!("external buffer {uri:?}: {}: {e}", joined.display()))?;
+    if !real.starts_with(&real_folder) {
+        return Err(format!(
+            "external buffer {uri:?} leads to {} through a symlink, outside the file's folder",
+            real.display()
+        ));
+    }
+    Ok(real)
 }
 
 /// Decodes `%XX` escapes of a URI path; `None` for a malformed escape or non-UTF-8 result.
@@ -159,11 +179,25 @@ mod tests {
 
     #[test]
     fn external_paths_stay_in_the_folder() {
-        let folder = Path::new("/models");
+        let dir = std::env::temp_dir().join(format!("sinew-external-{}", std::process::id()));
+        let folder = dir.join("models");
+        std::fs::create_dir_all(&folder).unwrap();
+        std::fs::write(folder.join("a b.bin"), b"inside").unwrap();
+        std::fs::write(dir.join("secret.bin"), b"outside").unwrap();
+        let real = folder.canonicalize().unwrap();
         assert_eq!(
-            external_path(folder, "a%20b.bin").unwrap(),
-            Path::new("/models/a b.bin")
+            external_path(&folder, "a%20b.bin").unwrap(),
+            real.join("a b.bin")
         );
+        #[cfg(unix)]
+        {
+            let link = folder.join("link.bin");
+            let _ = std::fs::remove_file(&link);
+            std::os::unix::fs::symlink("../secret.bin", &link).unwrap();
+            let e = external_path(&folder, "link.bin").unwrap_err();
+            assert!(e.contains("through a symlink"), "{e}");
+        }
+        let folder = folder.as_path();
         for bad in [
             "../x.bin",
             "/etc/x.bin",

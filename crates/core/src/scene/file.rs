@@ -1,6 +1,7 @@
 //! Reading and writing scene files: RON with line/column errors, validation, atomic saves.
 
 use super::{MAX_FILE_BYTES, Scene};
+use crate::read::{ReadError, read_bounded};
 use crate::validate::{FieldPath, Validate, ValidationError};
 
 use std::io::Write;
@@ -24,6 +25,29 @@ pub enum SceneError {
         file: String,
         /// Its size.
         bytes: u64,
+    },
+    /// The path names a FIFO, a device, a folder or another non-regular file.
+    #[error("{file}: {kind} is not read; give a scene file (.ron)")]
+    NotAFile {
+        /// The path.
+        file: String,
+        /// What it is instead.
+        kind: &'static str,
+    },
+    /// The file is not UTF-8 text.
+    #[error(
+        "{file}:{line}:{column}: the file is not UTF-8 text (byte {offset} is not valid UTF-8); \
+         save it as UTF-8"
+    )]
+    Encoding {
+        /// The file.
+        file: String,
+        /// 1-based line of the first bad byte.
+        line: usize,
+        /// 1-based column (in characters) of the first bad byte.
+        column: usize,
+        /// Its offset in bytes from the start of the file.
+        offset: usize,
     },
     /// The text is not valid RON for a scene.
     #[error("{file}:{line}:{column}: {}{message}", if path.is_empty() { String::new() } else { format!("{path}: ") })]
@@ -57,9 +81,27 @@ pub enum SceneError {
     },
 }
 
+/// `data` as UTF-8 text, or the position of the first bad byte.
+fn utf8_text(data: Vec<u8>, file: &str) -> Result<String, SceneError> {
+    String::from_utf8(data).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let good = String::from_utf8_lossy(&e.as_bytes()[..offset]);
+        let line = good.matches('\n').count() + 1;
+        let column = good.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        SceneError::Encoding {
+            file: file.to_owned(),
+            line,
+            column,
+            offset,
+        }
+    })
+}
+
 impl Scene {
-    /// Parses and validates scene text; `file` names the source in errors.
+    /// Parses and validates scene text; `file` names the source in errors. A leading
+    /// byte-order mark (which some Windows editors write) is skipped.
     pub fn from_ron(text: &str, file: &str) -> Result<Self, SceneError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let syntax = |e: ron::error::SpannedError, path: String| SceneError::Syntax {
             file: file.to_owned(),
             line: e.span.start.line,
@@ -115,11 +157,18 @@ impl Scene {
             file: file.clone(),
             source,
         };
-        let bytes = std::fs::metadata(path).map_err(io)?.len();
-        if bytes > MAX_FILE_BYTES {
-            return Err(SceneError::TooLarge { file, bytes });
-        }
-        let text = std::fs::read_to_string(path).map_err(io)?;
+        let data = read_bounded(path, MAX_FILE_BYTES).map_err(|e| match e {
+            ReadError::Io(source) => io(source),
+            ReadError::NotAFile(kind) => SceneError::NotAFile {
+                file: file.clone(),
+                kind,
+            },
+            ReadError::TooLarge { bytes, .. } => SceneError::TooLarge {
+                file: file.clone(),
+                bytes,
+            },
+        })?;
+        let text = utf8_text(data, &file)?;
         Self::from_ron(&text, &file).map(|scene| (scene, text))
     }
 
@@ -198,6 +247,40 @@ pub(crate) fn temp_path(path: &Path) -> PathBuf {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn non_files_bad_utf8_and_a_byte_order_mark() {
+        use super::*;
+        let dir = std::env::temp_dir().join(format!("sinew-scene-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let e = Scene::load(&dir).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SceneError::NotAFile {
+                    kind: "a folder",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        #[cfg(unix)]
+        {
+            let e = Scene::load(Path::new("/dev/zero")).unwrap_err();
+            assert!(e.to_string().contains("a device is not read"), "{e}");
+        }
+        let path = dir.join("latin1.ron");
+        std::fs::write(&path, b"// caf\xe9\n(version: 1)").unwrap();
+        let e = Scene::load(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("latin1.ron:1:7: the file is not UTF-8 text (byte 6"),
+            "{e}"
+        );
+        let bom = format!("\u{feff}{}", crate::scene::DEFAULT_SCENE_RON);
+        let path = dir.join("bom.ron");
+        std::fs::write(&path, &bom).unwrap();
+        assert_eq!(Scene::load(&path).unwrap(), Scene::default_scene());
+    }
+
     use super::*;
 
     #[test]

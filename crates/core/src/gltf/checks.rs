@@ -1,0 +1,149 @@
+//! What the `gltf` crate's accessors and readers assume of a document, checked before they run:
+//! they `unwrap` an animation channel's target node and property (which the crate's validation
+//! does not look at), reach `unreachable!` for an output accessor of an unexpected component
+//! type, and panic on sparse accessors with too few values and on accessors of no elements.
+//! [`check_document`] runs once when a file is opened; [`check_accessor`] before each read.
+
+use ::gltf::accessor::{DataType, Dimensions};
+use ::gltf::json::validation::Checked;
+
+use super::import::ImportError;
+use crate::deform::MAX_JOINTS;
+
+/// What a read expects of an accessor: its shape and the component types it can decode.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Expected {
+    pub(super) dimensions: Dimensions,
+    pub(super) types: &'static [DataType],
+}
+
+/// Float components only.
+pub(super) const FLOATS: &[DataType] = &[DataType::F32];
+/// Floats or normalized integers (rotations and morph weights).
+pub(super) const FLOATS_OR_NORMALIZED: &[DataType] = &[
+    DataType::F32,
+    DataType::I8,
+    DataType::U8,
+    DataType::I16,
+    DataType::U16,
+];
+
+/// Checks the node graph (every node the child of at most one other, no node its own
+/// ancestor), the skins' joint counts, and each animation channel's target and property, so
+/// that the crate's accessors never meet an index out of range or an unknown property.
+pub(super) fn check_document(file: &str, doc: &::gltf::Document) -> Result<(), ImportError> {
+    let graph = |reason: String| ImportError::Graph {
+        file: file.to_owned(),
+        reason,
+    };
+    let nodes = doc.nodes().len();
+    let mut parent: Vec<Option<usize>> = vec![None; nodes];
+    for node in doc.nodes() {
+        for child in node.children() {
+            let c = child.index();
+            if c == node.index() {
+                return Err(graph(format!("node {c} is its own child")));
+            }
+            if let Some(first) = parent[c].replace(node.index()) {
+                return Err(graph(format!(
+                    "node {c} is a child of both node {first} and node {}: nodes must form trees",
+                    node.index()
+                )));
+            }
+        }
+    }
+    for start in 0..nodes {
+        let mut at = start;
+        for _ in 0..=nodes {
+            match parent[at] {
+                Some(p) if p == start => {
+                    return Err(ImportError::Cycle {
+                        file: file.to_owned(),
+                        node: start,
+                    });
+                }
+                Some(p) => at = p,
+                None => break,
+            }
+        }
+    }
+    for skin in doc.skins() {
+        let joints = skin.joints().len();
+        if joints > MAX_JOINTS {
+            return Err(graph(format!(
+                "skin {} has {joints} joints; sinew reads skins of at most {MAX_JOINTS}",
+                skin.index()
+            )));
+        }
+    }
+    let json = doc.as_json();
+    for (a, animation) in json.animations.iter().enumerate() {
+        for (c, channel) in animation.channels.iter().enumerate() {
+            let at = || format!("animation {a} channel {c}");
+            let node = channel.target.node.value();
+            if node >= nodes {
+                return Err(graph(format!(
+                    "{} targets node {node}, but the file has {nodes} nodes",
+                    at()
+                )));
+            }
+            if !matches!(channel.target.path, Checked::Valid(_)) {
+                return Err(graph(format!(
+                    "{} animates an unknown property (glTF 2.0 knows translation, rotation, scale \
+                     and weights)",
+                    at()
+                )));
+            }
+            if !matches!(
+                animation.samplers.get(channel.sampler.value()),
+                Some(s) if matches!(s.interpolation, Checked::Valid(_))
+            ) {
+                return Err(graph(format!(
+                    "{} names a missing sampler or one with an unknown interpolation",
+                    at()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks that `accessor` can be read as `expected`: its shape and component type, at least one
+/// element, and no sparse storage (which sinew does not read).
+pub(super) fn check_accessor(
+    accessor: &::gltf::Accessor<'_>,
+    expected: Expected,
+) -> Result<(), String> {
+    let index = accessor.index();
+    if accessor.count() == 0 {
+        return Err(format!("accessor {index} has no elements"));
+    }
+    if accessor.sparse().is_some() {
+        return Err(format!(
+            "accessor {index} is sparse, which sinew does not read"
+        ));
+    }
+    if accessor.dimensions() != expected.dimensions {
+        return Err(format!(
+            "accessor {index} holds {:?} elements; {:?} are expected here",
+            accessor.dimensions(),
+            expected.dimensions
+        ));
+    }
+    if !expected.types.contains(&accessor.data_type()) {
+        return Err(format!(
+            "accessor {index} has {:?} components; {} expected here",
+            accessor.data_type(),
+            names(expected.types)
+        ));
+    }
+    if accessor.view().is_none() {
+        return Err(format!("accessor {index} has no buffer view"));
+    }
+    Ok(())
+}
+
+fn names(types: &[DataType]) -> String {
+    let names: Vec<String> = types.iter().map(|t| format!("{t:?}")).collect();
+    names.join(" or ")
+}
