@@ -29,6 +29,10 @@ struct EditArgs {
     /// it drew (a scripted start and quit, for smoke tests under Xvfb).
     #[arg(long)]
     exit_after_render: bool,
+    /// Which renderer draws the viewport: the GPU on a hardware adapter (auto), the GPU even on
+    /// a software one (gpu), or the CPU worker (cpu). Default: $SINEW_VIEWPORT, else auto.
+    #[arg(long, value_enum)]
+    viewport: Option<app::ViewportChoice>,
 }
 
 #[derive(Subcommand)]
@@ -66,8 +70,8 @@ where
         Err(e) => return Err(anyhow::anyhow!("{}", e.render().to_string().trim_end())),
     };
     match cli.command {
-        None => app::run(None, false),
-        Some(Command::Edit(args)) => app::run(args.scene, args.exit_after_render),
+        None => app::run(None, false, None),
+        Some(Command::Edit(args)) => app::run(args.scene, args.exit_after_render, args.viewport),
         Some(Command::Render(args)) => render_cmd::run(&args),
         Some(Command::Eval(args)) => sinew_eval::run(&args),
         Some(Command::ExportMesh(args)) => export_cmd::run(&args),

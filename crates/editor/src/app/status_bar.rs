@@ -5,7 +5,7 @@ use super::editor_state::EditorState;
 use super::viewport::ViewportRuntime;
 use eframe::egui;
 
-/// The backend the viewport draws on, e.g. "CPU, 2 threads".
+/// The CPU backend, e.g. "CPU, 2 threads" (the GPU viewport names its adapter).
 pub fn backend_text() -> String {
     let threads = std::thread::available_parallelism().map_or(1, usize::from);
     format!(
@@ -17,7 +17,7 @@ pub fn backend_text() -> String {
 /// Draws the status bar.
 pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &EditorState) {
     ui.horizontal(|ui| {
-        ui.label(backend_text());
+        ui.label(viewport.backend_text());
         ui.separator();
         match viewport.shown() {
             Some(shown) => {
@@ -32,8 +32,10 @@ pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &Edit
                 ));
                 ui.separator();
                 ui.label(format!("frame {:.0} ms", shown.elapsed.as_secs_f64() * 1e3));
-                ui.separator();
-                ui.label(format!("{:.1} S evals/px", shown.evals_per_pixel));
+                if let Some(evals) = shown.evals_per_pixel {
+                    ui.separator();
+                    ui.label(format!("{evals:.1} S evals/px"));
+                }
             }
             None => {
                 ui.label("waiting for the first image");
