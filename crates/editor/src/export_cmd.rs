@@ -36,6 +36,7 @@ pub struct ExportArgs {
 
 /// Runs `sinew export-mesh`.
 pub fn run(args: &ExportArgs) -> Result<()> {
+    crate::outputs::check_distinct(&[("the scene", &args.scene)], &[("--out", &args.out)])?;
     let mut scene = Scene::load(&args.scene)?;
     let file = args.scene.display().to_string();
     let time = match (args.frame, args.time) {

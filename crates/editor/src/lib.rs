@@ -5,6 +5,7 @@ pub mod app;
 mod backend;
 mod export_cmd;
 mod import_cmd;
+mod outputs;
 mod render_cmd;
 
 use clap::{Parser, Subcommand};
@@ -67,7 +68,15 @@ where
             e.print()?;
             return Ok(());
         }
-        Err(e) => return Err(anyhow::anyhow!("{}", e.render().to_string().trim_end())),
+        Err(e) => {
+            // clap's text starts with its own "error: "; the caller adds one.
+            let text = e.render().to_string();
+            let text = text.trim_end();
+            return Err(anyhow::anyhow!(
+                "{}",
+                text.strip_prefix("error: ").unwrap_or(text)
+            ));
+        }
     };
     match cli.command {
         None => app::run(None, false, None),

@@ -13,7 +13,7 @@ use sinew_core::hull::HullSettings;
 use sinew_core::image::heatmap;
 use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::{Scene, check_resolution};
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender};
+use sinew_core::trace::method::{CurveOptions, MAX_SUBDIVISION_LEVELS, Method, MethodRender};
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_core::trace::volume::VolumeSettings;
 use sinew_core::validate::FieldPath;
@@ -92,8 +92,9 @@ pub struct RenderArgs {
     /// default: the Newton start refinement removes that error; see docs/nlst.md).
     #[arg(long, default_value_t = CurveOptions::default().subdivision_px)]
     subdiv_px: f32,
-    /// Most hull subdivision levels.
-    #[arg(long, default_value_t = CurveOptions::default().subdivision_levels)]
+    /// Most hull subdivision levels (each splits a triangle into up to four; at most 6).
+    #[arg(long, default_value_t = CurveOptions::default().subdivision_levels,
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(MAX_SUBDIVISION_LEVELS)))]
     subdiv_levels: u32,
     /// Turn off the Newton refinement of the start points of nlst and nlst-plus (on by default).
     #[arg(long)]
@@ -258,6 +259,29 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("render.png"));
+    let outputs: Vec<(&str, &Path)> = [
+        ("--out", Some(out.as_path())),
+        ("--depth", args.depth.as_deref()),
+        ("--stats", args.stats.as_deref()),
+        ("--heatmap", args.heatmap.as_deref()),
+        ("--error-map", args.error_map.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(flag, path)| path.map(|p| (flag, p)))
+    .collect();
+    let inputs: Vec<(&str, &Path)> = args
+        .scene
+        .as_deref()
+        .map(|p| ("the scene", p))
+        .into_iter()
+        .collect();
+    crate::outputs::check_distinct(&inputs, &outputs)?;
+    for path in [Some(out.as_path()), args.heatmap.as_deref(), args.error_map.as_deref()]
+        .into_iter()
+        .flatten()
+    {
+        crate::outputs::check_png_path(path)?;
+    }
 
     let rows = scene.render.height;
     let bar = delayed_bar(
@@ -293,18 +317,18 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         result.render.mark_failures();
     }
     let image = &result.render;
-    write_png(&out, image.width, image.height, &image.to_srgb8())?;
+    crate::outputs::write_png(&out, image.width, image.height, &image.to_srgb8())?;
     if let Some(path) = &args.depth {
-        write_file(path, &image.depth_pfm())?;
+        crate::outputs::write_file(path, &image.depth_pfm())?;
     }
     if let Some(path) = &args.stats {
         let adapter = renderer.as_ref().map(|r| r.adapter_name());
         let json = stats_json(&result, wall_ms, adapter.as_deref())?;
-        write_file(path, json.as_bytes())?;
+        crate::outputs::write_file(path, json.as_bytes())?;
     }
     if let Some(path) = &args.heatmap {
         let (w, h, rgb) = heatmap::draw(image.width, image.height, &image.evals);
-        write_png(path, w, h, &rgb)?;
+        crate::outputs::write_png(path, w, h, &rgb)?;
     }
     if let Some(path) = &args.error_map {
         let errors = result.start_error.as_ref().with_context(|| {
@@ -319,7 +343,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             .map(|e| (100.0 * e).round().min(1e6) as u32)
             .collect();
         let (w, h, rgb) = heatmap::draw(image.width, image.height, &centi_px);
-        write_png(path, w, h, &rgb)?;
+        crate::outputs::write_png(path, w, h, &rgb)?;
     }
     eprintln!(
         "wrote {} ({}x{}, {}, {:.0} ms)",
@@ -384,7 +408,7 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
         }
         let image = &result.render;
         let path = dir.join(frame_file_name(frame, range.last));
-        write_png(&path, image.width, image.height, &image.to_srgb8())?;
+        crate::outputs::write_png(&path, image.width, image.height, &image.to_srgb8())?;
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -418,13 +442,4 @@ fn stats_json(result: &MethodRender, wall_ms: f64, adapter: Option<&str>) -> Res
         map.extend(extra);
     }
     serde_json::to_string_pretty(&value).context("could not encode the statistics")
-}
-
-fn write_png(path: &Path, w: u32, h: u32, rgb: &[u8]) -> Result<()> {
-    image::save_buffer(path, rgb, w, h, image::ExtendedColorType::Rgb8)
-        .with_context(|| format!("could not write the image {}", path.display()))
-}
-
-fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    std::fs::write(path, bytes).with_context(|| format!("could not write {}", path.display()))
 }

@@ -83,3 +83,86 @@ fn eval_needs_no_folder_of_the_build_machine() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("sinew-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr_of(args: &[&std::ffi::OsStr]) -> (bool, String) {
+    let out = sinew().args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn outputs_may_not_overwrite_inputs_or_each_other() {
+    let dir = temp("clobber");
+    let scene = dir.join("s.ron");
+    std::fs::write(&scene, sinew_core::scene::DEFAULT_SCENE_RON).unwrap();
+    let (ok, err) = stderr_of(&[
+        "export-mesh".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        scene.as_os_str(),
+    ]);
+    assert!(!ok && err.contains("an input it would overwrite"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&scene).unwrap(),
+        sinew_core::scene::DEFAULT_SCENE_RON,
+        "the scene was changed"
+    );
+    let a = dir.join("a.png");
+    let (ok, err) = stderr_of(&[
+        "render".as_ref(),
+        "--out".as_ref(),
+        a.as_os_str(),
+        "--depth".as_ref(),
+        a.as_os_str(),
+    ]);
+    assert!(!ok && err.contains("same file as --out"), "{err}");
+    assert!(!a.exists());
+}
+
+#[test]
+fn output_names_folders_and_formats_are_handled_or_named() {
+    let dir = temp("outputs");
+    let jpg = dir.join("x.jpg");
+    let small: [&std::ffi::OsStr; 5] = [
+        "render".as_ref(),
+        "--width".as_ref(),
+        "16".as_ref(),
+        "--height".as_ref(),
+        "16".as_ref(),
+    ];
+    let with = |extra: &[&std::ffi::OsStr]| {
+        let mut args = small.to_vec();
+        args.extend_from_slice(extra);
+        stderr_of(&args)
+    };
+    let (ok, err) = with(&["--out".as_ref(), jpg.as_os_str()]);
+    assert!(!ok && err.contains("give a name ending in .png"), "{err}");
+    assert!(!jpg.exists(), "a refused image left a file");
+    let nested = dir.join("new/x.png");
+    let (ok, err) = with(&["--out".as_ref(), nested.as_os_str()]);
+    assert!(ok && nested.exists(), "{err}");
+    let (ok, err) = with(&["--out".as_ref(), dir.as_os_str()]);
+    assert!(!ok && err.contains("is a folder"), "{err}");
+    let (ok, err) = with(&["--subdiv-levels".as_ref(), "100".as_ref()]);
+    assert!(!ok && err.contains("--subdiv-levels"), "{err}");
+    assert!(!err.contains("error: error:"), "{err}");
+}
+
+#[test]
+fn a_folder_or_device_as_the_scene_is_named_once() {
+    let dir = temp("scene-folder");
+    let (ok, err) = stderr_of(&["render".as_ref(), dir.as_os_str()]);
+    assert!(!ok && err.contains("a folder is not read"), "{err}");
+    let (ok, err) = stderr_of(&["render".as_ref(), "/dev/zero".as_ref()]);
+    assert!(!ok && err.contains("a device is not read"), "{err}");
+    assert_eq!(err.matches("not read").count(), 1, "said twice: {err}");
+}

@@ -202,21 +202,11 @@ fn primitive(builder: &mut BufferBuilder, mesh: &SurfaceMesh) -> Value {
     })
 }
 
-/// Writes `bytes` to `path` atomically: to a temporary file in the same folder, then renamed over
-/// `path`, so a reader never sees half a file.
+/// Writes `bytes` to `path` atomically ([`crate::scene::write_atomic`]), so a reader never sees
+/// half a file.
 pub fn save_glb(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    let error = |error| ExportError::Write {
+    crate::scene::write_atomic(path, bytes).map_err(|error| ExportError::Write {
         file: path.display().to_string(),
         error,
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "export.glb".into());
-    let temporary = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    std::fs::write(&temporary, bytes).map_err(error)?;
-    std::fs::rename(&temporary, path).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        error(e)
     })
 }

@@ -11,12 +11,13 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The file could not be read or written.
-    #[error("{file}: {source}")]
+    #[error("{file}: {error}")]
     Io {
         /// The file.
         file: String,
-        /// What the system said.
-        source: std::io::Error,
+        /// What the system said (in the message, not as a separate cause, so a report of the
+        /// chain says it once).
+        error: std::io::Error,
     },
     /// The file is larger than [`MAX_FILE_BYTES`].
     #[error("{file}: the file is {bytes} bytes; scene files may be at most {MAX_FILE_BYTES} bytes")]
@@ -153,12 +154,12 @@ impl Scene {
     /// [`Scene::save_preserving`]).
     pub fn load_with_source(path: &Path) -> Result<(Self, String), SceneError> {
         let file = path.display().to_string();
-        let io = |source| SceneError::Io {
+        let io = |error| SceneError::Io {
             file: file.clone(),
-            source,
+            error,
         };
         let data = read_bounded(path, MAX_FILE_BYTES).map_err(|e| match e {
-            ReadError::Io(source) => io(source),
+            ReadError::Io(error) => io(error),
             ReadError::NotAFile(kind) => SceneError::NotAFile {
                 file: file.clone(),
                 kind,
@@ -201,17 +202,21 @@ impl Scene {
             file: file.clone(),
             message: e.to_string(),
         })?;
-        write_atomic(path, text.as_bytes()).map_err(|source| SceneError::Io { file, source })?;
+        write_atomic(path, text.as_bytes()).map_err(|error| SceneError::Io { file, error })?;
         Ok(text)
     }
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it is written, flushed to disk
 /// and renamed over `path`, so a failed write leaves the previous file as it was.
+///
+/// The temporary file has an unpredictable name and is created exclusively (`O_EXCL`), so a
+/// file or symlink planted beside the target cannot redirect the write. Where `path` itself is
+/// a symlink, the rename replaces the link with the new file; the file the link pointed to is
+/// left as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_path(path);
-    let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
+    let (tmp, mut f) = create_temp_beside(path)?;
+    let mut write = || -> std::io::Result<()> {
         f.write_all(bytes)?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)
@@ -236,13 +241,34 @@ fn field_path(path: &serde_path_to_error::Path) -> String {
     out.to_string()
 }
 
-/// `dir/.name.tmp` beside `path`: same directory, so the rename stays on one file system.
-pub(crate) fn temp_path(path: &Path) -> PathBuf {
+/// A new file beside `path` (same folder, so the rename stays on one file system) with a name
+/// no one can predict, created exclusively.
+fn create_temp_beside(path: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+    use std::hash::{BuildHasher, Hasher};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene.ron".into());
-    path.with_file_name(format!(".{name}.tmp"))
+    let mut last = None;
+    for _ in 0..16 {
+        // RandomState is seeded from the system's randomness once per process.
+        let mut hasher = std::collections::hash_map::RandomState::new().build_hasher();
+        hasher.write_u64(COUNTER.fetch_add(1, Ordering::Relaxed));
+        hasher.write_u32(std::process::id());
+        let tmp = path.with_file_name(format!(".{name}.{:016x}.tmp", hasher.finish()));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(file) => return Ok((tmp, file)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.expect("the loop ran"))
 }
 
 #[cfg(test)]
@@ -299,13 +325,41 @@ mod tests {
     fn failed_save_keeps_previous_file() {
         let dir = std::env::temp_dir().join(format!("sinew-fail-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
+        // A non-empty folder at the target makes the rename fail.
         let path = dir.join("keep.ron");
-        std::fs::write(&path, "previous contents").unwrap();
-        // A directory where the temporary file would go makes the write fail.
-        std::fs::create_dir_all(temp_path(&path)).unwrap();
+        std::fs::create_dir_all(&path).unwrap();
+        std::fs::write(path.join("inside"), "previous contents").unwrap();
         let err = Scene::default_scene().save(&path).unwrap_err();
         assert!(matches!(err, SceneError::Io { .. }), "{err}");
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "previous contents");
+        assert_eq!(
+            std::fs::read_to_string(path.join("inside")).unwrap(),
+            "previous contents"
+        );
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "the temporary file was left behind");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_planted_symlink_cannot_redirect_a_save() {
+        let dir = std::env::temp_dir().join(format!("sinew-planted-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let victim = dir.join("victim.txt");
+        std::fs::write(&victim, "keep me").unwrap();
+        // The old fixed temporary name, planted as a link to another file.
+        let path = dir.join("scene.ron");
+        std::os::unix::fs::symlink(&victim, dir.join(".scene.ron.tmp")).unwrap();
+        Scene::default_scene().save(&path).unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+        assert_eq!(Scene::load(&path).unwrap(), Scene::default_scene());
+        // A save over a symlink replaces the link, not the file it points to.
+        let link = dir.join("link.ron");
+        std::os::unix::fs::symlink(&victim, &link).unwrap();
+        Scene::default_scene().save(&link).unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+        assert!(!std::fs::symlink_metadata(&link).unwrap().is_symlink());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

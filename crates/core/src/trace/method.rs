@@ -78,9 +78,15 @@ pub struct CurveOptions {
     /// Off by default: with the Newton start refinement, subdividing changed no error on any
     /// benchmark scene (measured in `docs/nlst.md`), and off, a camera move rebuilds no hull.
     pub subdivision_px: f32,
-    /// Most subdivision levels.
+    /// Most subdivision levels (each splits a triangle into up to four); at most
+    /// [`MAX_SUBDIVISION_LEVELS`], which subdividing clamps to.
     pub subdivision_levels: u32,
 }
+
+/// Most hull subdivision levels: each level can multiply a triangle by four, so this bounds the
+/// hull for a view at 4⁶ = 4096 times the deformed hull's triangles where every triangle shows
+/// its error.
+pub const MAX_SUBDIVISION_LEVELS: u32 = 6;
 
 impl Default for CurveOptions {
     fn default() -> Self {
@@ -318,7 +324,7 @@ pub fn subdivide_for_view(
         size.0,
         size.1,
         curve.subdivision_px,
-        curve.subdivision_levels,
+        curve.subdivision_levels.min(MAX_SUBDIVISION_LEVELS),
     );
     subdivide(hull, stack, &criterion).0
 }
