@@ -127,9 +127,10 @@ fn main() {
     assert_eq!((w, size[1]), (800, 600), "an 800x600 viewport");
 
     let (mut first, mut full, mut refining) = (Vec::new(), Vec::new(), Vec::new());
+    let base = b.h.state().project().scene.brushes[1].blend;
     for step in 0..13 {
         let before = b.shown().map_or(0, |s| s.0);
-        b.edit(0.12 + 0.01 * step as f32);
+        b.edit(base + 0.01 * (step + 1) as f32);
         b.frame_times.clear();
         let start = Instant::now();
         let mut first_at = None;
@@ -171,7 +172,7 @@ fn main() {
     let mut step = 0;
     while start.elapsed() < Duration::from_secs(3) {
         step += 1;
-        b.edit(0.25 + 0.001 * step as f32);
+        b.edit(base + 0.2 + 0.001 * step as f32);
         b.frame();
         if let Some(s) = b.shown()
             && seen.last() != Some(&s.0)
