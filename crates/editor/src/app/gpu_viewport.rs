@@ -68,10 +68,10 @@ impl ViewportChoice {
         })
     }
 
-    /// Whether the viewport draws on the GPU of `adapter`.
-    pub fn uses_gpu(self, adapter: &wgpu::AdapterInfo) -> bool {
+    /// Whether the viewport draws on a GPU adapter of type `device` (`AdapterInfo::device_type`).
+    pub fn uses_gpu(self, device: wgpu::DeviceType) -> bool {
         match self {
-            Self::Auto => adapter.device_type != wgpu::DeviceType::Cpu,
+            Self::Auto => device != wgpu::DeviceType::Cpu,
             Self::Gpu => true,
             Self::Cpu => false,
         }
@@ -89,7 +89,7 @@ impl SinewApp {
         choice: ViewportChoice,
     ) -> Self {
         match render_state {
-            Some(rs) if choice.uses_gpu(&rs.adapter.get_info()) => {
+            Some(rs) if choice.uses_gpu(rs.adapter.get_info().device_type) => {
                 self.runtime.viewport.use_gpu(GpuViewport::start(ctx, rs));
             }
             None if choice == ViewportChoice::Gpu => {
@@ -613,5 +613,26 @@ impl egui_wgpu::CallbackTrait for ViewportCallback {
         {
             self.shared.fail(u64::MAX, e.to_string());
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_takes_the_gpu_on_hardware_adapters_only_and_the_others_force() {
+        use wgpu::DeviceType::{Cpu, DiscreteGpu, IntegratedGpu};
+        let picks = |choice: ViewportChoice| {
+            [DiscreteGpu, IntegratedGpu, Cpu].map(|device| choice.uses_gpu(device))
+        };
+        assert_eq!(picks(ViewportChoice::Auto), [true, true, false]);
+        assert_eq!(picks(ViewportChoice::Gpu), [true, true, true]);
+        assert_eq!(picks(ViewportChoice::Cpu), [false, false, false]);
+        assert_eq!(
+            ViewportChoice::resolve(Some(ViewportChoice::Cpu)),
+            ViewportChoice::Cpu,
+            "the flag wins over the environment"
+        );
     }
 }
