@@ -5,6 +5,11 @@
 
 use glam::Vec3;
 
+/// Largest size of any authored number that loading accepts (positions, radii, rates,
+/// directions): a million scene units. Beyond it, bounds, Lipschitz bounds and step lengths
+/// lose all precision in f32 and a render would fail later without naming the field.
+pub const MAX_MAGNITUDE: f32 = 1e6;
+
 /// A value in a scene that is not allowed, with the path of the field that holds it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{path}: {message}")]
@@ -47,13 +52,18 @@ impl FieldPath {
         }
     }
 
-    /// Checks that `value` is finite.
+    /// Checks that `value` is finite and at most [`MAX_MAGNITUDE`] in size.
     pub fn finite(&self, value: f32) -> Result<(), ValidationError> {
-        if value.is_finite() {
-            Ok(())
-        } else {
-            Err(self.error(format!("must be a finite number, found {value}")))
+        if !value.is_finite() {
+            return Err(self.error(format!("must be a finite number, found {value}")));
         }
+        if value.abs() > MAX_MAGNITUDE {
+            return Err(self.error(format!(
+                "must be at most {MAX_MAGNITUDE:e} in size, found {value:e}: scenes are \
+                 authored near unit scale, and f32 arithmetic breaks down far from it"
+            )));
+        }
+        Ok(())
     }
 
     /// Checks that `value` is finite and strictly positive.
@@ -76,13 +86,18 @@ impl FieldPath {
         }
     }
 
-    /// Checks that every component of `value` is finite.
+    /// Checks that every component of `value` is finite and at most [`MAX_MAGNITUDE`] in size.
     pub fn finite_vec(&self, value: Vec3) -> Result<(), ValidationError> {
-        if value.is_finite() {
-            Ok(())
-        } else {
-            Err(self.error(format!("must have finite components, found {value}")))
+        if !value.is_finite() {
+            return Err(self.error(format!("must have finite components, found {value}")));
         }
+        if value.abs().max_element() > MAX_MAGNITUDE {
+            return Err(self.error(format!(
+                "every component must be at most {MAX_MAGNITUDE:e} in size, found {value}: \
+                 scenes are authored near unit scale, and f32 arithmetic breaks down far from it"
+            )));
+        }
+        Ok(())
     }
 
     /// Checks that every component of `value` is finite and strictly positive.

@@ -276,9 +276,13 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .into_iter()
         .collect();
     crate::outputs::check_distinct(&inputs, &outputs)?;
-    for path in [Some(out.as_path()), args.heatmap.as_deref(), args.error_map.as_deref()]
-        .into_iter()
-        .flatten()
+    for path in [
+        Some(out.as_path()),
+        args.heatmap.as_deref(),
+        args.error_map.as_deref(),
+    ]
+    .into_iter()
+    .flatten()
     {
         crate::outputs::check_png_path(path)?;
     }
