@@ -86,7 +86,7 @@ fn the_gpu_viewport_draws_a_deformed_scene_as_the_cpu_viewport_does() {
     let mut gpu = harness(twisted_bar(), ViewportChoice::Gpu);
     let gpu_image = render_until_refined(&mut gpu);
     // The status bar names the backend and the adapter (kittest panics if no label matches).
-    gpu.get_by_label_contains("GPU, llvmpipe");
+    gpu.get_by_label_contains("GPU (Vulkan): llvmpipe");
     assert_eq!(gpu.state().viewport_shown().unwrap().method, "nlst");
 
     let pixels = viewport_pixels(&gpu_image);

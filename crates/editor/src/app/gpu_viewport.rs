@@ -159,6 +159,8 @@ struct Wanted {
     width: u32,
     height: u32,
     dragging: bool,
+    /// When the request was made.
+    since: Option<Instant>,
     /// The request that last changed the scene.
     generation: u64,
     /// The newest prepared scene (it may lag `generation` while weights are computed).
@@ -247,7 +249,7 @@ impl GpuViewport {
             weights: WeightsThread::spawn(Arc::clone(&shared)),
             shared,
             egui_renderer: Arc::clone(&rs.renderer),
-            backend: format!("GPU, {} ({:?})", info.name, info.backend),
+            backend: format!("GPU ({:?}): {}", info.backend, info.name),
             sent: None,
             latest: 0,
             generation: 0,
@@ -307,6 +309,7 @@ impl GpuViewport {
         }
         self.latest += 1;
         (wanted.request, wanted.camera) = (self.latest, camera);
+        wanted.since = Some(Instant::now());
         (wanted.width, wanted.height) = (width, height);
         if scene_changed {
             self.generation = self.latest;
@@ -547,7 +550,6 @@ impl GpuViewportResources {
             method: *method,
             quality: Quality::preview(downscale),
         };
-        let started = Instant::now();
         match renderer.record_view_when_ready(compiled, &mut self.hulls, &view, encoder) {
             Ok(Some(frame)) => {
                 self.recorded = Some((key, downscale, reuse(downscale)));
@@ -560,7 +562,9 @@ impl GpuViewportResources {
                     request: wanted.request,
                     downscale,
                     size: [frame.width as usize, frame.height as usize],
-                    elapsed: started.elapsed(),
+                    // From the request to its recording (weights and hull included), as the
+                    // worker counts; the GPU's own time is not measured.
+                    elapsed: wanted.since.map_or(Duration::ZERO, |t| t.elapsed()),
                     evals_per_pixel: None,
                     method: method.name(),
                     overlay: FrameOverlay::default(),
