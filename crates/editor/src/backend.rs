@@ -75,9 +75,25 @@ pub fn render(
     let Some(renderer) = gpu else {
         return Ok(render_scene(scene, method, curve, weights, progress)?);
     };
-    let frame = renderer
-        .render(scene, method, curve, weights)
-        .with_context(|| format!("on the GPU ({})", renderer.adapter_name()))?;
-    progress(scene.render.height);
-    Ok(frame.into_method_render(method))
+    if std::env::var_os(INJECT_DEVICE_LOSS).is_some() {
+        renderer.context().device.destroy();
+    }
+    match renderer.render(scene, method, curve, weights) {
+        Ok(frame) => {
+            progress(scene.render.height);
+            Ok(frame.into_method_render(method))
+        }
+        Err(e) if e.is_device_fault() => {
+            eprintln!(
+                "the GPU failed ({}: {e}); rendering this frame on the CPU instead",
+                renderer.adapter_name()
+            );
+            Ok(render_scene(scene, method, curve, weights, progress)?)
+        }
+        Err(e) => Err(e).with_context(|| format!("on the GPU ({})", renderer.adapter_name())),
+    }
 }
+
+/// Set (to anything) in the environment, the GPU device is destroyed before each frame: how a
+/// test makes the device fault that [`render`] falls back to the CPU from.
+pub const INJECT_DEVICE_LOSS: &str = "SINEW_TEST_LOSE_GPU_DEVICE";

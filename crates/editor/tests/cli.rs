@@ -166,3 +166,33 @@ fn a_folder_or_device_as_the_scene_is_named_once() {
     assert!(!ok && err.contains("a device is not read"), "{err}");
     assert_eq!(err.matches("not read").count(), 1, "said twice: {err}");
 }
+
+#[test]
+fn a_lost_gpu_device_falls_back_to_the_cpu_with_a_message() {
+    let dir = temp("device-lost");
+    let png = dir.join("x.png");
+    let out = sinew()
+        .args([
+            "render",
+            "--backend",
+            "gpu",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--out",
+        ])
+        .arg(&png)
+        .env("SINEW_TEST_LOSE_GPU_DEVICE", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("the GPU failed")
+            && err.contains("device was lost")
+            && err.contains("on the CPU instead"),
+        "{err}"
+    );
+    assert!(png.exists());
+}

@@ -48,6 +48,31 @@ pub enum GpuError {
     /// reason. Nothing drawn on it survives: make a new context (or fall back to the CPU).
     #[error("the GPU device was lost ({0}); restart the renderer or use --backend cpu")]
     DeviceLost(String),
+    /// The device ran out of memory during a step.
+    #[error(
+        "the GPU ran out of memory during {what}: {error}; render smaller or use --backend cpu"
+    )]
+    OutOfMemory {
+        /// The step.
+        what: &'static str,
+        /// wgpu's message.
+        error: String,
+    },
+}
+
+impl GpuError {
+    /// Whether this is a fault of the device rather than of the scene or the request (a lost
+    /// device, memory, a failed readback, a device limit): the same frame may still render on
+    /// the CPU.
+    pub fn is_device_fault(&self) -> bool {
+        matches!(
+            self,
+            Self::DeviceLost(_)
+                | Self::OutOfMemory { .. }
+                | Self::Readback(_)
+                | Self::DeviceLimit(_)
+        )
+    }
 }
 
 /// A wgpu device and queue on the adapter the environment asks for.
@@ -183,9 +208,18 @@ impl GpuContext {
         what: &'static str,
         f: impl FnOnce() -> T,
     ) -> Result<T, GpuError> {
+        let memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let value = f();
-        match pollster::block_on(scope.pop()) {
+        let validation = pollster::block_on(scope.pop());
+        let out_of_memory = pollster::block_on(memory.pop());
+        if let Some(error) = out_of_memory {
+            return Err(GpuError::OutOfMemory {
+                what,
+                error: error.to_string(),
+            });
+        }
+        match validation {
             None => Ok(value),
             Some(error) => Err(GpuError::Wgpu {
                 what,
