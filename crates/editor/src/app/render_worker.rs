@@ -3,8 +3,11 @@
 //! The UI thread [`submits`](RenderWorker::submit) a request (a scene snapshot and a view) and
 //! never waits: the worker compiles the scene when it changed, keeps its [`HullStages`] across
 //! requests, traces a coarse image first and then refines to full resolution, sending each image
-//! back as a [`WorkerEvent`]. Every new request cancels the one in flight through its
-//! [`CancelToken`], and the worker skips straight to the newest request waiting.
+//! back as a [`WorkerEvent`]. A new request cancels the one in flight through its
+//! [`CancelToken`] once that one has sent its first (coarse) image; before that, the coarse image
+//! is finished and only its refinement is dropped, so a continuous drag, which sends a request
+//! every frame, still sees a new image every preview instead of none. The worker then skips
+//! straight to the newest request waiting.
 
 use super::overlays::{FrameOverlay, HullWire, Overlays, worker_image};
 use sinew_core::camera::Camera;
@@ -20,6 +23,7 @@ use sinew_core::trace::method::{CurveOptions, Method};
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_core::trace::{CancelToken, RenderControl};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -93,8 +97,17 @@ pub struct RenderWorker {
     jobs: Option<Sender<Job>>,
     events: Receiver<WorkerEvent>,
     latest: u64,
-    in_flight: Option<CancelToken>,
+    in_flight: Option<InFlight>,
     thread: Option<JoinHandle<()>>,
+}
+
+/// What the UI keeps of the request in flight, to stop it when a newer one comes.
+struct InFlight {
+    cancel: CancelToken,
+    /// Set when a newer request came before the first image was sent: send it, then stop.
+    superseded: Arc<AtomicBool>,
+    /// Set by the worker once the request's first image is sent.
+    first_sent: Arc<AtomicBool>,
 }
 
 impl std::fmt::Debug for RenderWorker {
@@ -109,6 +122,8 @@ struct Job {
     id: u64,
     request: RenderRequest,
     cancel: CancelToken,
+    superseded: Arc<AtomicBool>,
+    first_sent: Arc<AtomicBool>,
 }
 
 impl RenderWorker {
@@ -130,22 +145,33 @@ impl RenderWorker {
         }
     }
 
-    /// Asks for `request` to be drawn, cancelling the request before it; returns its id.
+    /// Asks for `request` to be drawn, stopping the request before it (at once when it has
+    /// shown its first image, else after that image); returns its id.
     pub fn submit(&mut self, request: RenderRequest) -> u64 {
-        if let Some(token) = self.in_flight.take() {
-            token.cancel();
+        if let Some(previous) = self.in_flight.take() {
+            previous.superseded.store(true, Ordering::SeqCst);
+            if previous.first_sent.load(Ordering::SeqCst) {
+                previous.cancel.cancel();
+            }
         }
         self.latest += 1;
-        let cancel = CancelToken::new();
-        self.in_flight = Some(cancel.clone());
+        let in_flight = InFlight {
+            cancel: CancelToken::new(),
+            superseded: Arc::default(),
+            first_sent: Arc::default(),
+        };
+        let job = Job {
+            id: self.latest,
+            request,
+            cancel: in_flight.cancel.clone(),
+            superseded: Arc::clone(&in_flight.superseded),
+            first_sent: Arc::clone(&in_flight.first_sent),
+        };
+        self.in_flight = Some(in_flight);
         if let Some(jobs) = &self.jobs {
             // A send fails only when the thread ended (it panicked); the viewport then keeps
             // its last image and the status bar says the renderer stopped.
-            let _ = jobs.send(Job {
-                id: self.latest,
-                request,
-                cancel,
-            });
+            let _ = jobs.send(job);
         }
         self.latest
     }
@@ -173,8 +199,8 @@ impl RenderWorker {
 
 impl Drop for RenderWorker {
     fn drop(&mut self) {
-        if let Some(token) = self.in_flight.take() {
-            token.cancel();
+        if let Some(in_flight) = self.in_flight.take() {
+            in_flight.cancel.cancel();
         }
         // Closing the job channel ends the loop once the cancelled trace returns.
         self.jobs = None;
@@ -374,8 +400,10 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             if events.send(event).is_err() {
                 return;
             }
+            job.first_sent.store(true, Ordering::SeqCst);
             repaint();
-            if failed {
+            // A newer request came while this image was traced: it waits for no refinement.
+            if failed || job.superseded.load(Ordering::SeqCst) {
                 break;
             }
         }
@@ -523,6 +551,39 @@ mod tests {
                 "the cancelled request finished"
             );
         }
+    }
+
+    #[test]
+    fn a_continuous_drag_still_shows_previews() {
+        let mut worker = RenderWorker::spawn(|| {});
+        let scene = Scene::default_scene();
+        let mut ids = Vec::new();
+        let mut shown = Vec::new();
+        // A drag: a new request every millisecond for half a second, far faster than a
+        // preview traces; each must not cancel the preview before it is shown.
+        let started = Instant::now();
+        while started.elapsed() < Duration::from_millis(500) {
+            let mut moved = scene.clone();
+            moved.brushes[0].transform.translation.y += 1e-3 * ids.len() as f32;
+            ids.push(worker.submit(request(moved, 400)));
+            while let Some(WorkerEvent::Frame(f)) = worker.try_recv() {
+                shown.push(f.request);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let last = *ids.last().unwrap();
+        while let Some(WorkerEvent::Frame(f)) = worker.recv_timeout(Duration::from_secs(30)) {
+            shown.push(f.request);
+            if f.request == last && f.downscale == 1 {
+                break;
+            }
+        }
+        let during: Vec<u64> = shown.iter().copied().filter(|&id| id != last).collect();
+        assert!(
+            !during.is_empty(),
+            "no image of the {} requests of the drag was shown before its end",
+            ids.len()
+        );
     }
 
     #[test]
