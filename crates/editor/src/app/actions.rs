@@ -35,6 +35,8 @@ pub enum Action {
     Redo,
     /// Add a brush of this shape at the 3D cursor and select it.
     Add(Shape),
+    /// Add a deformer of this kind at the end of the stack and select it.
+    AddDeformer(super::deformer_panel::DeformerKind),
     /// Delete the selected brush.
     Delete,
     /// Duplicate the selected brush.
@@ -123,6 +125,7 @@ impl SinewApp {
                 scene.brushes.push(brush);
                 state.select(Some(BrushPath::top(scene.brushes.len() - 1)));
             }
+            Action::AddDeformer(kind) => super::deformer_panel::add_deformer(scene, state, kind),
             Action::Delete => {
                 if let Some(path) = state.selection.clone() {
                     match brush_path::remove(scene, &path) {

@@ -28,6 +28,16 @@ pub fn commit_brush(
     Ok(())
 }
 
+/// Applies `edit` to a copy of `scene` and puts the copy in its place when it passes
+/// [`check`]; otherwise leaves `scene` as it was and returns the loader's error.
+pub fn commit(scene: &mut Scene, edit: impl FnOnce(&mut Scene)) -> Result<(), ValidationError> {
+    let mut trial = scene.clone();
+    edit(&mut trial);
+    check(&trial)?;
+    *scene = trial;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,6 +6,7 @@ use super::brush_path::{BrushPath, brush};
 use super::orbit::OrbitCamera;
 use super::overlays::Overlays;
 use serde::{Deserialize, Serialize};
+use sinew_core::id::DeformerId;
 use sinew_core::scene::Scene;
 use sinew_core::validate::ValidationError;
 use std::collections::BTreeSet;
@@ -24,6 +25,9 @@ pub struct Panels {
     /// The undo steps (View → History; missing in storage written before it existed).
     #[serde(default)]
     pub history: bool,
+    /// The deformer stack (View → Deformers; missing in storage written before it existed).
+    #[serde(default)]
+    pub deformers: bool,
 }
 
 impl Default for Panels {
@@ -32,6 +36,7 @@ impl Default for Panels {
             outliner: true,
             properties: true,
             history: false,
+            deformers: false,
         }
     }
 }
@@ -70,6 +75,10 @@ pub struct EditorState {
     pub field_error: Option<ValidationError>,
     /// A message for the status bar (a refused edit, a failed save).
     pub notice: Option<String>,
+    /// The deformer the deformer panel shows and edits.
+    pub deformer: Option<DeformerId>,
+    /// The last value the deformer panel refused, with the loader's message.
+    pub deformer_error: Option<ValidationError>,
 }
 
 impl EditorState {
@@ -84,6 +93,8 @@ impl EditorState {
             persisted,
             field_error: None,
             notice: None,
+            deformer: None,
+            deformer_error: None,
         }
     }
 

@@ -85,12 +85,19 @@ pub fn menu_bar_ui(
             if let Some(a) = add_menu_ui(ui) {
                 action = Some(a);
             }
+            ui.separator();
+            ui.menu_button("Deformer", |ui| {
+                if let Some(kind) = super::deformer_panel::add_deformer_menu_ui(ui) {
+                    action = Some(Action::AddDeformer(kind));
+                }
+            });
         });
         ui.menu_button("View", |ui| {
             let panels = &mut state.persisted.panels;
             ui.checkbox(&mut panels.outliner, "Outliner");
             ui.checkbox(&mut panels.properties, "Properties");
             ui.checkbox(&mut panels.history, "History");
+            ui.checkbox(&mut panels.deformers, "Deformers");
             ui.menu_button("Overlays", |ui| {
                 super::overlays::toggles_ui(ui, &mut state.persisted.overlays);
             });

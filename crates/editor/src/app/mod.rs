@@ -15,6 +15,7 @@ mod add_menu;
 mod brush_path;
 mod change_label;
 mod check;
+mod deformer_panel;
 mod editor_state;
 mod file_tasks;
 mod files;
@@ -39,6 +40,7 @@ mod viewport;
 pub use actions::Action;
 pub use add_menu::primitives;
 pub use brush_path::BrushPath;
+pub use deformer_panel::DeformerKind;
 pub use editor_state::{EditorState, Panels, Persisted};
 pub use gpu_viewport::{GpuCounters, VIEWPORT_ENV, ViewportChoice};
 pub use history::{History, MAX_BYTES, MAX_STEPS};
@@ -266,6 +268,14 @@ impl eframe::App for SinewApp {
                 .default_size(280.0)
                 .show(ui, |ui| {
                     properties::properties_ui(ui, &mut self.project.scene, &mut self.state);
+                });
+        }
+        if self.state.persisted.panels.deformers {
+            egui::Panel::right("deformers")
+                .resizable(true)
+                .default_size(300.0)
+                .show(ui, |ui| {
+                    deformer_panel::deformer_panel_ui(ui, &mut self.project.scene, &mut self.state);
                 });
         }
         if self.state.persisted.panels.history {

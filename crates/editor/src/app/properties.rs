@@ -47,7 +47,7 @@ pub fn properties_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut EditorSta
     }
 }
 
-fn error_ui(ui: &mut egui::Ui, error: Option<&ValidationError>) {
+pub(super) fn error_ui(ui: &mut egui::Ui, error: Option<&ValidationError>) {
     if let Some(e) = error {
         ui.colored_label(ui.visuals().error_fg_color, e.to_string());
     }
@@ -55,16 +55,16 @@ fn error_ui(ui: &mut egui::Ui, error: Option<&ValidationError>) {
 
 /// Rows of the properties grid, each knowing the loader's field path of its value so a refused
 /// value's message lands under its own row.
-struct Fields {
-    /// The loader's path of the brush, e.g. `brushes[3]`.
-    base: String,
+pub(super) struct Fields {
+    /// The loader's path of the brush (or deformer), e.g. `brushes[3]`.
+    pub(super) base: String,
     /// The refused value's error, until a row shows it.
-    error: Option<ValidationError>,
+    pub(super) error: Option<ValidationError>,
 }
 
 impl Fields {
     /// The message under the row of `field` when the refused value is there.
-    fn error_row(&mut self, ui: &mut egui::Ui, field: &str) {
+    pub(super) fn error_row(&mut self, ui: &mut egui::Ui, field: &str) {
         let here = format!("{}.{field}", self.base);
         if self.error.as_ref().is_some_and(|e| e.path == here) {
             let e = self.error.take().expect("checked above");
@@ -76,12 +76,19 @@ impl Fields {
     }
 
     /// Whether a refused value has no row in this brush (it is elsewhere in the scene).
-    fn error_unplaced(&self) -> bool {
+    pub(super) fn error_unplaced(&self) -> bool {
         self.error.is_some()
     }
 
     /// A labelled number; `field` is its path below the brush, e.g. `shape.radius`.
-    fn number(&mut self, ui: &mut egui::Ui, field: &str, value: &mut f32, speed: f64, hint: &str) {
+    pub(super) fn number(
+        &mut self,
+        ui: &mut egui::Ui,
+        field: &str,
+        value: &mut f32,
+        speed: f64,
+        hint: &str,
+    ) {
         let label = ui.label(last_segment(field)).on_hover_text(hint);
         ui.add(egui::DragValue::new(value).speed(speed).max_decimals(4))
             .labelled_by(label.id)
@@ -91,7 +98,14 @@ impl Fields {
     }
 
     /// A labelled vector, one number per axis.
-    fn vector(&mut self, ui: &mut egui::Ui, field: &str, value: &mut Vec3, speed: f64, hint: &str) {
+    pub(super) fn vector(
+        &mut self,
+        ui: &mut egui::Ui,
+        field: &str,
+        value: &mut Vec3,
+        speed: f64,
+        hint: &str,
+    ) {
         let name = last_segment(field);
         ui.label(name).on_hover_text(hint);
         ui.horizontal(|ui| {
@@ -229,7 +243,7 @@ fn brush_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, brush: &mut Brush) {
     }
 }
 
-fn section(ui: &mut egui::Ui, title: &str) {
+pub(super) fn section(ui: &mut egui::Ui, title: &str) {
     ui.end_row();
     ui.strong(title);
     ui.end_row();
