@@ -52,7 +52,7 @@ use sinew_core::live::{CompiledScene, HullStages, TraceError, Tracer, Viewport};
 use sinew_core::scene::Scene;
 use sinew_core::trace::RenderControl;
 use sinew_core::trace::method::{CurveOptions, Method, MethodRender, RenderError};
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 /// The NLST kernel's entry point and bindings.
@@ -431,7 +431,19 @@ impl<'a> GpuRenderer<'a> {
         };
         let started = Instant::now();
         let programs = PackedPrograms::new(scene.program.clone(), edits)?;
-        let encoding = DeformEncoding::with_weights(deformers, weights)?;
+        // The deformer encoding (skin weight grids included) is made once per deformer key.
+        let deform_key = (method.uses_hull(), scene.keys.deformers);
+        let encoding = {
+            let mut res = self.resources();
+            match &res.encoding {
+                Some((key, encoding)) if *key == deform_key => Arc::clone(encoding),
+                _ => {
+                    let encoding = Arc::new(DeformEncoding::with_weights(deformers, weights)?);
+                    res.encoding = Some((deform_key, Arc::clone(&encoding)));
+                    encoding
+                }
+            }
+        };
         // The hull to draw, and whether its vertices are still to be deformed here (always,
         // but where the CPU subdivided it for the view).
         let never = &|| false;
@@ -514,15 +526,24 @@ impl<'a> GpuRenderer<'a> {
         };
         context.checked("recording a frame", || {
             let mut grown = res.layers_for(context, (w, h));
-            let mut deform_layers = encoding.layers.clone();
-            if deform_layers.is_empty() {
-                deform_layers.push(GpuLayer { kind: 0, offset: 0 });
-            }
-            let mut deform_data = encoding.data.clone();
-            if deform_data.is_empty() {
-                deform_data.push(0.0);
-            }
             let n = &mut res.allocations;
+            if res.deform_written != Some(deform_key) {
+                let mut deform_layers = encoding.layers.clone();
+                if deform_layers.is_empty() {
+                    deform_layers.push(GpuLayer { kind: 0, offset: 0 });
+                }
+                let mut deform_data = encoding.data.clone();
+                if deform_data.is_empty() {
+                    deform_data.push(0.0);
+                }
+                grown |= res
+                    .deform_layers
+                    .write(context, bytemuck::cast_slice(&deform_layers), n);
+                grown |= res
+                    .deform_data
+                    .write(context, bytemuck::cast_slice(&deform_data), n);
+                res.deform_written = Some(deform_key);
+            }
             grown |= res.frame.write(context, bytemuck::bytes_of(&frame), n);
             grown |= res
                 .instrs
@@ -530,12 +551,6 @@ impl<'a> GpuRenderer<'a> {
             grown |= res
                 .consts
                 .write(context, bytemuck::cast_slice(&programs.consts), n);
-            grown |= res
-                .deform_layers
-                .write(context, bytemuck::cast_slice(&deform_layers), n);
-            grown |= res
-                .deform_data
-                .write(context, bytemuck::cast_slice(&deform_data), n);
             grown |= res
                 .volume
                 .write(context, bytemuck::cast_slice(&volume_data), n);

@@ -4,6 +4,7 @@
 
 use super::hull_pass::{HULL_LAYERS, HullBuffers, LAYER_FORMAT};
 use crate::context::GpuContext;
+use crate::kernels::deform::DeformEncoding;
 use sinew_core::hull::HullMesh;
 use std::sync::Arc;
 
@@ -174,6 +175,11 @@ pub(crate) struct FrameResources {
     pub(crate) deformed_with: Option<u64>,
     /// Hull deformation passes recorded so far.
     pub(crate) hull_deformations: u32,
+    /// The deformer encoding last made, under its key (whether the method deforms, and
+    /// `StageKeys::deformers`): made again only when the key changes.
+    pub(crate) encoding: Option<((bool, u64), Arc<DeformEncoding>)>,
+    /// The key of the encoding `deform_layers` and `deform_data` hold.
+    pub(crate) deform_written: Option<(bool, u64)>,
     /// Buffers and textures allocated so far.
     pub(crate) allocations: u32,
     /// The size of the last frame recorded, whose pixels `pixels` holds.
@@ -236,6 +242,8 @@ impl FrameResources {
             hull: None,
             deformed_with: None,
             hull_deformations: 0,
+            encoding: None,
+            deform_written: None,
             allocations: 0,
             recorded: None,
         }
