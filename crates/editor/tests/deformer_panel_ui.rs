@@ -12,6 +12,7 @@ use sinew_core::brush::{Brush, Shape};
 use sinew_core::deform::{Deformer, Falloff, KelvinletBrush, Normalization};
 use sinew_core::scene::Scene;
 use sinew_editor::app::{Panels, Persisted, Project, SinewApp};
+use std::time::Duration;
 
 /// A capsule along x and no deformers: cheap to trace, deformed or not.
 fn capsule_scene() -> Scene {
@@ -38,8 +39,8 @@ fn persisted() -> Persisted {
     }
 }
 
-/// A small window: the viewport beside the panel is about 300×300 pixels.
-const SIZE: [f32; 2] = [620.0, 340.0];
+/// A small window: the viewport beside the panel is about 330×390 pixels.
+const SIZE: [f32; 2] = [640.0, 440.0];
 
 fn harness() -> Harness<'static, SinewApp> {
     let project = Project::new(capsule_scene());
@@ -212,4 +213,39 @@ fn the_deformer_panel_looks_right() {
     add_deformer(&mut h, "Twist");
     add_deformer(&mut h, "Kelvinlet grab");
     snapshot(&mut h, "deformer_panel");
+}
+
+/// The method that drew the viewport's full-resolution image of the current scene.
+fn drawn_method(h: &mut Harness<'_, SinewApp>) -> &'static str {
+    assert!(h.state_mut().wait_for_full_render(Duration::from_secs(60)));
+    h.run();
+    h.state().viewport_shown().expect("an image").method
+}
+
+#[test]
+fn an_unticked_deformer_is_left_out_of_the_viewport_but_not_the_project() {
+    let mut h = harness();
+    add_deformer(&mut h, "Kelvinlet grab");
+    assert_eq!(
+        drawn_method(&mut h),
+        "nlst",
+        "a deformed scene draws with NLST"
+    );
+    let (before, steps) = (scene(&h), h.state().history().undo_len());
+    h.get_by_label("show deformer 1 in the viewport").click();
+    h.run();
+    assert_ne!(
+        drawn_method(&mut h),
+        "nlst",
+        "nothing deforms the drawn scene"
+    );
+    assert_eq!(scene(&h), before, "the project keeps the deformer");
+    assert_eq!(
+        h.state().history().undo_len(),
+        steps,
+        "not a project change"
+    );
+    h.get_by_label("show deformer 1 in the viewport").click();
+    h.run();
+    assert_eq!(drawn_method(&mut h), "nlst");
 }

@@ -3,7 +3,8 @@
 //! that enters the project only when the loader's validation accepts it ([`commit`]); a refused
 //! value is shown with the loader's message under its field.
 //!
-//! Disabling a deformer is not built: the scene format has no enabled flag.
+//! The scene format has no enabled flag, so a deformer is disabled the way a brush is hidden:
+//! [`EditorState::hidden_deformers`] leaves it out of the viewport's scene only.
 
 use super::check::commit;
 use super::editor_state::EditorState;
@@ -186,14 +187,26 @@ pub fn deformer_panel_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut Edito
         ui.label("No deformers.");
     }
     for (i, deformer) in scene.deformers.iter().enumerate() {
-        let row = ui.selectable_label(
-            selected == Some(i),
-            format!("{}. {}", i + 1, summary(deformer)),
-        );
-        if row.clicked() {
-            state.deformer = Some(deformer.id());
-            state.deformer_error = None;
-        }
+        let id = deformer.id();
+        ui.horizontal(|ui| {
+            let mut shown = !state.hidden_deformers.contains(&id);
+            let toggle = ui
+                .checkbox(&mut shown, "")
+                .accessible_name(format!("show deformer {} in the viewport", i + 1))
+                .on_hover_text("Show in the viewport (the file keeps it either way)");
+            if toggle.changed() {
+                if shown {
+                    state.hidden_deformers.remove(&id);
+                } else {
+                    state.hidden_deformers.insert(id);
+                }
+            }
+            let text = format!("{}. {}", i + 1, summary(deformer));
+            if ui.selectable_label(selected == Some(i), text).clicked() {
+                state.deformer = Some(id);
+                state.deformer_error = None;
+            }
+        });
     }
     let Some(i) = selected else {
         error_ui(ui, state.deformer_error.as_ref());
@@ -218,7 +231,10 @@ pub fn deformer_panel_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut Edito
             edit = Some(StackEdit::Delete(i));
         }
     });
-    ui.weak("Disabling is not built (the scene format has no enabled flag): delete, then undo.");
+    ui.weak(
+        "Unticked deformers are left out of the viewport only: the scene format has no \
+         enabled flag, so the file keeps them and renders apply them.",
+    );
     ui.separator();
     if let Some(edit) = edit {
         apply_stack_edit(scene, state, edit);
@@ -720,25 +736,25 @@ mod tests {
     #[test]
     fn a_shown_angle_is_stored_unchanged_until_edited() {
         // Degrees round-trip through f32 inexactly; the panel must not write back what it shows.
-        let rate = 0.1234567_f32;
-        assert_ne!(
-            rate.to_degrees().to_radians(),
-            rate,
-            "this rate does not round-trip"
-        );
+        let rate = (1..1000)
+            .map(|i| i as f32 * 0.001)
+            .find(|r| r.to_degrees().to_radians() != *r)
+            .expect("some rate does not round-trip");
         let twist = Deformer::Twist(Twist {
             rate,
             ..Twist::default()
         });
         let ctx = egui::Context::default();
         let mut shown = twist.clone();
-        let _ = ctx.run_ui(Default::default(), |ui| {
+        let mut output = ctx.run_ui(Default::default(), |ui| {
             let mut fields = Fields {
                 base: "deformers[0]".into(),
                 error: None,
             };
             egui::Grid::new("t").show(ui, |ui| deformer_fields_ui(ui, &mut fields, &mut shown));
         });
+        // Nothing paints here; drop the font texture's upload.
+        output.textures_delta.clear();
         assert_eq!(shown, twist);
     }
 }

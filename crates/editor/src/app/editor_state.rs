@@ -2,7 +2,7 @@
 //! never written to the scene file; the panel toggles and recent files persist through eframe's
 //! storage between runs.
 
-use super::brush_path::{BrushPath, brush};
+use super::brush_path::{BrushPath, brush, visible_scene};
 use super::orbit::OrbitCamera;
 use super::overlays::Overlays;
 use serde::{Deserialize, Serialize};
@@ -79,6 +79,8 @@ pub struct EditorState {
     pub deformer: Option<DeformerId>,
     /// The last value the deformer panel refused, with the loader's message.
     pub deformer_error: Option<ValidationError>,
+    /// Deformers left out of the viewport (the file still holds them, and renders apply them).
+    pub hidden_deformers: BTreeSet<DeformerId>,
 }
 
 impl EditorState {
@@ -95,6 +97,7 @@ impl EditorState {
             notice: None,
             deformer: None,
             deformer_error: None,
+            hidden_deformers: BTreeSet::new(),
         }
     }
 
@@ -147,6 +150,16 @@ impl EditorState {
         }
         self.also_selected.retain(|p| brush(scene, p).is_some());
         self.hidden.retain(|p| brush(scene, p).is_some());
+    }
+
+    /// The scene the viewport draws: hidden brushes and hidden deformers left out; `None` when
+    /// every brush is hidden.
+    pub fn drawn_scene(&self, scene: &Scene) -> Option<Scene> {
+        let mut drawn = visible_scene(scene, &self.hidden)?;
+        drawn
+            .deformers
+            .retain(|d| !self.hidden_deformers.contains(&d.id()));
+        Some(drawn)
     }
 
     /// Puts `path` first in the recent files.

@@ -4,7 +4,6 @@
 //! stands in for the middle button on a trackpad (with Shift to pan).
 
 use super::actions::Action;
-use super::brush_path::visible_scene;
 use super::editor_state::EditorState;
 use super::gpu_viewport::GpuViewport;
 use super::overlays::{self, BoundsCache, FrameOverlay, PaintInput, Projection, place_cursor};
@@ -183,7 +182,7 @@ impl ViewportRuntime {
         }
         let camera = fit_width(state.camera.camera(), width, height);
         if let Some(gpu) = &mut self.gpu {
-            let drawn = visible_scene(scene, &state.hidden).map(Arc::new);
+            let drawn = state.drawn_scene(scene).map(Arc::new);
             gpu.request(drawn, camera, width, height);
             return;
         }
@@ -194,7 +193,7 @@ impl ViewportRuntime {
                 && s.height == height
                 && s.overlays == overlays
                 && {
-                    let drawn = visible_scene(scene, &state.hidden);
+                    let drawn = state.drawn_scene(scene);
                     s.scene.as_deref() == drawn.as_ref()
                 }
         });
@@ -202,7 +201,7 @@ impl ViewportRuntime {
             return;
         }
         let request = RenderRequest {
-            scene: visible_scene(scene, &state.hidden).map(Arc::new),
+            scene: state.drawn_scene(scene).map(Arc::new),
             camera,
             width,
             height,
