@@ -204,3 +204,17 @@ fn a_recovery_file_is_offered_at_start_and_recovers_as_an_unsaved_project() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn file_export_render_opens_the_export_dialog() {
+    let mut h = default_harness();
+    h.get_by_role_and_label(Role::Button, "File").click();
+    h.run();
+    h.get_by_role_and_label(Role::Button, "Export Render…")
+        .click();
+    h.run();
+    h.get_by_label("Export Render");
+    h.get_by_role_and_label(Role::Button, "Export");
+    h.get_by_label("Width");
+    h.get_by_label("Method");
+}

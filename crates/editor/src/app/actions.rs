@@ -29,6 +29,8 @@ pub enum Action {
     SaveAs,
     /// Save to this file and make it the project's file.
     SaveAsPath(PathBuf),
+    /// Show the Export Render dialog.
+    ExportRender,
     /// Undo the last change.
     Undo,
     /// Redo the last undone change.
@@ -110,6 +112,7 @@ impl SinewApp {
                     .show(Purpose::SaveAs, dir, move || ctx.request_repaint());
             }
             Action::SaveAsPath(path) => self.save_or_notice(path),
+            Action::ExportRender => self.runtime.export.open(),
             Action::Undo => {
                 if self.history.undo(scene) {
                     state.forget_missing(scene);

@@ -51,6 +51,9 @@ pub fn menu_bar_ui(
             if entry(ui, "Save As…", Command::SaveAs, true) {
                 action = Some(Action::SaveAs);
             }
+            if ui.button("Export Render…").clicked() {
+                action = Some(Action::ExportRender);
+            }
             super::recovery::autosave_menu_ui(ui, &mut state.persisted.autosave);
             ui.separator();
             if entry(ui, "Quit", Command::Quit, true) {

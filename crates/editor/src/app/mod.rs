@@ -17,6 +17,7 @@ mod change_label;
 mod check;
 mod deformer_panel;
 mod editor_state;
+pub mod export_render;
 mod file_tasks;
 mod files;
 mod gpu_viewport;
@@ -73,6 +74,8 @@ struct Runtime {
     sculpt: transform::Sculpt,
     /// Where the Shift+A popup is open.
     add_popup: Option<egui::Pos2>,
+    /// File → Export Render…: its dialog and the export in flight.
+    export: export_render::ExportRender,
     /// An action that waits for the person to confirm discarding unsaved changes.
     confirm: Option<Action>,
     /// The title last sent to the window.
@@ -118,6 +121,7 @@ impl SinewApp {
                 files: file_tasks::FileTasks::default(),
                 sculpt: transform::Sculpt::default(),
                 add_popup: None,
+                export: export_render::ExportRender::default(),
                 confirm: None,
                 title: String::new(),
                 allow_close: false,
@@ -302,6 +306,7 @@ impl eframe::App for SinewApp {
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);
         actions.extend(self.file_tasks_ui(&ctx));
+        self.runtime.export.ui(&ctx, &self.project.scene);
         self.runtime.sculpt.mirror_edits(&mut self.project.scene);
 
         for action in actions {
