@@ -57,17 +57,30 @@ pub struct CameraRays {
 }
 
 impl Camera {
-    /// Ray generator for an image of `width` × `height` pixels.
-    pub fn rays(&self, width: u32, height: u32) -> CameraRays {
+    /// The camera's orthonormal frame `[forward, right, up]`: forward towards the target,
+    /// right = forward × up, and the true up = right × forward. Every projection of this camera
+    /// (the tracers' rays, the GPU's raster transform, the editor's overlays) starts from it.
+    pub fn frame(&self) -> [Vec3; 3] {
         let forward = (self.target - self.eye).normalize();
         let right = forward.cross(self.up).normalize();
         let up = right.cross(forward);
+        [forward, right, up]
+    }
+
+    /// tan(fov_y / 2): the half-height of the image plane at distance 1.
+    pub fn tan_half_fov(&self) -> f32 {
+        (self.fov_y.to_radians() * 0.5).tan()
+    }
+
+    /// Ray generator for an image of `width` × `height` pixels.
+    pub fn rays(&self, width: u32, height: u32) -> CameraRays {
+        let [forward, right, up] = self.frame();
         CameraRays {
             eye: self.eye,
             forward,
             right,
             up,
-            tan_half: (self.fov_y.to_radians() * 0.5).tan(),
+            tan_half: self.tan_half_fov(),
             aspect: width as f32 / height as f32,
             width,
             height,

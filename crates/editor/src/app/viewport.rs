@@ -241,7 +241,7 @@ impl ViewportRuntime {
 pub fn fit_width(mut camera: Camera, width: u32, height: u32) -> Camera {
     let aspect = width as f32 / height.max(1) as f32;
     if aspect < 1.0 {
-        let half = (camera.fov_y.to_radians() * 0.5).tan() / aspect;
+        let half = camera.tan_half_fov() / aspect;
         camera.fov_y = (2.0 * half.atan()).to_degrees().min(170.0);
     }
     camera
@@ -358,9 +358,7 @@ fn navigate(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, state: &
 
 /// The world axes in the bottom-left corner, seen from the camera: X red, Y green, Z blue.
 fn axes_ui(painter: &egui::Painter, rect: egui::Rect, camera: &Camera) {
-    let forward = (camera.target - camera.eye).normalize();
-    let right = forward.cross(camera.up).normalize();
-    let up = right.cross(forward);
+    let [_, right, up] = camera.frame();
     let centre = rect.left_bottom() + egui::vec2(36.0, -36.0);
     let axes = [
         (glam::Vec3::X, "X", egui::Color32::from_rgb(230, 80, 80)),

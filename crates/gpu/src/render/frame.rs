@@ -174,10 +174,8 @@ impl Frame {
         let (w, h) = view.traced_size();
         let camera = &view.camera;
         let rays = camera.rays(w, h);
-        let forward = (camera.target - camera.eye).normalize();
-        let right = forward.cross(camera.up).normalize();
-        let up = right.cross(forward);
-        let tan_half = (camera.fov_y.to_radians() * 0.5).tan();
+        let [forward, right, up] = camera.frame();
+        let tan_half = camera.tan_half_fov();
         let base = &programs.base;
         let size = scene_size(base);
         let edits = programs.edits.as_ref();

@@ -44,10 +44,8 @@ impl RasterParams {
     /// The clip transform of `camera` at `width`×`height`: x and y scaled so that pixel centres
     /// lie where `Camera::rays` aims, w the distance along the view axis, z from `near` to `far`.
     pub fn new(camera: &Camera, width: u32, height: u32, near: f32, far: f32, peel: bool) -> Self {
-        let forward = (camera.target - camera.eye).normalize();
-        let right = forward.cross(camera.up).normalize();
-        let up = right.cross(forward);
-        let tan_half = (camera.fov_y.to_radians() * 0.5).tan();
+        let [forward, right, up] = camera.frame();
+        let tan_half = camera.tan_half_fov();
         let aspect = width as f32 / height as f32;
         let row = |axis: Vec3, scale: f32| -> [f32; 4] {
             let a = axis * scale;

@@ -31,7 +31,7 @@ pub fn place_cursor(
     // The view-facing plane through the current cursor.
     let rays = camera.rays(size.0, size.1);
     let dir = rays.direction(pixel.0, pixel.1);
-    let forward = (camera.target - camera.eye).normalize();
+    let [forward, ..] = camera.frame();
     let depth = (current - camera.eye).dot(forward).max(0.1);
     camera.eye + dir * (depth / dir.dot(forward).max(1e-3))
 }

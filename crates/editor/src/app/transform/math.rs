@@ -27,15 +27,13 @@ impl View {
     /// The view of `camera`, traced at `pixels` and drawn into the rectangle at `min` of
     /// `size` points.
     pub fn new(camera: &Camera, pixels: [u32; 2], min: Vec2, size: Vec2) -> Self {
-        let forward = (camera.target - camera.eye).normalize();
-        let right = forward.cross(camera.up).normalize();
-        let up = right.cross(forward);
+        let [forward, right, up] = camera.frame();
         Self {
             eye: camera.eye,
             forward,
             right,
             up,
-            tan_half: (camera.fov_y.to_radians() * 0.5).tan(),
+            tan_half: camera.tan_half_fov(),
             aspect: pixels[0].max(1) as f32 / pixels[1].max(1) as f32,
             min,
             size: size.max(Vec2::ONE),
