@@ -43,7 +43,11 @@ fn persisted() -> Persisted {
 const SIZE: [f32; 2] = [640.0, 440.0];
 
 fn harness() -> Harness<'static, SinewApp> {
-    let project = Project::new(capsule_scene());
+    harness_of(capsule_scene())
+}
+
+fn harness_of(scene: Scene) -> Harness<'static, SinewApp> {
+    let project = Project::new(scene);
     let mut h = Harness::builder()
         .with_size(SIZE)
         .with_max_steps(64)
@@ -248,4 +252,44 @@ fn an_unticked_deformer_is_left_out_of_the_viewport_but_not_the_project() {
     h.get_by_label("show deformer 1 in the viewport").click();
     h.run();
     assert_eq!(drawn_method(&mut h), "nlst");
+}
+
+#[test]
+fn every_kind_can_be_added_and_shows_its_fields() {
+    let mut h = harness();
+    for (name, field) in [
+        ("Twist", "rate"),
+        ("Bend", "towards"),
+        ("Kelvinlet grab", "displacement"),
+        ("FFD lattice", "offsets[21]"),
+    ] {
+        add_deformer(&mut h, name);
+        // The new deformer is selected and its fields are shown.
+        h.get_by_label(field);
+    }
+    let s = scene(&h);
+    assert!(matches!(
+        s.deformers[..],
+        [
+            Deformer::Twist(_),
+            Deformer::Bend(_),
+            Deformer::Kelvinlet(_),
+            Deformer::Ffd(_)
+        ]
+    ));
+    h.get_by_label_contains("4. FFD 4×4×4, 0 points moved");
+    h.get_by_label("56 boundary points stay at rest (the format's rule)");
+}
+
+#[test]
+fn the_creatures_skin_is_listed_read_only() {
+    let mut h = harness_of(Scene::default_scene());
+    let before = scene(&h);
+    h.get_by_label_contains("1. Skin 24 joints, DQS, 2 clips")
+        .click();
+    h.run();
+    h.get_by_label("24");
+    h.get_by_label("walk, tail wag");
+    h.get_by_label("Skins are read-only here (rigging is not built yet)");
+    assert_eq!(scene(&h), before);
 }
