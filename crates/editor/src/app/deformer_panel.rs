@@ -8,7 +8,7 @@
 
 use super::check::commit;
 use super::editor_state::EditorState;
-use super::properties::{Fields, error_ui, section};
+use super::properties::{Fields, error_ui, fields_grid, section};
 use eframe::egui;
 use glam::{Mat3, Vec3};
 use sinew_core::bounds::Aabb;
@@ -138,12 +138,7 @@ fn summary(deformer: &Deformer) -> String {
         Deformer::Twist(t) => format!("Twist {:.1}°/unit about {}", t.rate.to_degrees(), v(t.axis)),
         Deformer::Bend(b) => format!("Bend {:.1}°/unit along {}", b.rate.to_degrees(), v(b.axis)),
         Deformer::Kelvinlet(k) => {
-            let what = match k.brush {
-                KelvinletBrush::Grab { .. } => "grab",
-                KelvinletBrush::Twist { .. } => "twist",
-                KelvinletBrush::Scale { .. } => "scale",
-                KelvinletBrush::Pinch { .. } => "pinch",
-            };
+            let what = BRUSHES[brush_index(&k.brush)].to_lowercase();
             format!("Kelvinlet {what} r {:.2} at {}", k.radius, v(k.centre))
         }
         Deformer::Ffd(f) => {
@@ -246,17 +241,9 @@ pub fn deformer_panel_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut Edito
         base: format!("deformers[{i}]"),
         error: state.deformer_error.clone(),
     };
-    egui::ScrollArea::vertical()
-        .auto_shrink([false, false])
-        .show(ui, |ui| {
-            egui::Grid::new("deformer fields")
-                .num_columns(2)
-                .spacing([8.0, 4.0])
-                .show(ui, |ui| deformer_fields_ui(ui, &mut fields, &mut candidate));
-            if fields.error_unplaced() {
-                error_ui(ui, state.deformer_error.as_ref());
-            }
-        });
+    fields_grid(ui, "deformer fields", &mut fields, |ui, fields| {
+        deformer_fields_ui(ui, fields, &mut candidate);
+    });
     if candidate != original {
         state.deformer_error = commit(scene, |s| s.deformers[i] = candidate).err();
     }
@@ -442,6 +429,16 @@ fn deformer_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, deformer: &mut Def
 }
 
 const BRUSHES: [&str; 4] = ["Grab", "Twist", "Scale", "Pinch"];
+
+/// The position of `brush`'s kind in [`BRUSHES`].
+fn brush_index(brush: &KelvinletBrush) -> usize {
+    match brush {
+        KelvinletBrush::Grab { .. } => 0,
+        KelvinletBrush::Twist { .. } => 1,
+        KelvinletBrush::Scale { .. } => 2,
+        KelvinletBrush::Pinch { .. } => 3,
+    }
+}
 const FALLOFFS: [&str; 3] = ["Single", "Bi-scale", "Tri-scale"];
 const NORMALIZATIONS: [&str; 2] = ["At the centre", "Physical"];
 
@@ -453,12 +450,7 @@ fn kelvinlet_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, k: &mut Kelvinlet
         LEN,
         "Centre of the brush (world units)",
     );
-    let current = match k.brush {
-        KelvinletBrush::Grab { .. } => 0,
-        KelvinletBrush::Twist { .. } => 1,
-        KelvinletBrush::Scale { .. } => 2,
-        KelvinletBrush::Pinch { .. } => 3,
-    };
+    let current = brush_index(&k.brush);
     if let Some(picked) = combo(
         ui,
         "brush",

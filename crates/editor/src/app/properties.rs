@@ -31,20 +31,34 @@ pub fn properties_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut EditorSta
         base: path.field_path(),
         error: state.field_error.clone(),
     };
-    egui::ScrollArea::vertical()
-        .auto_shrink([false, false])
-        .show(ui, |ui| {
-            egui::Grid::new("brush fields")
-                .num_columns(2)
-                .spacing([8.0, 4.0])
-                .show(ui, |ui| brush_fields_ui(ui, &mut fields, &mut candidate));
-            if fields.error_unplaced() {
-                error_ui(ui, state.field_error.as_ref());
-            }
-        });
+    fields_grid(ui, "brush fields", &mut fields, |ui, fields| {
+        brush_fields_ui(ui, fields, &mut candidate);
+    });
     if candidate != original {
         state.field_error = commit_brush(scene, &path, candidate).err();
     }
+}
+
+/// A scrolled two-column grid of `rows`, with the refused value's message below it when no row
+/// showed it.
+pub(super) fn fields_grid(
+    ui: &mut egui::Ui,
+    id: &str,
+    fields: &mut Fields,
+    rows: impl FnOnce(&mut egui::Ui, &mut Fields),
+) {
+    let error = fields.error.clone();
+    egui::ScrollArea::vertical()
+        .auto_shrink([false, false])
+        .show(ui, |ui| {
+            egui::Grid::new(id)
+                .num_columns(2)
+                .spacing([8.0, 4.0])
+                .show(ui, |ui| rows(ui, fields));
+            if fields.error_unplaced() {
+                error_ui(ui, error.as_ref());
+            }
+        });
 }
 
 pub(super) fn error_ui(ui: &mut egui::Ui, error: Option<&ValidationError>) {
