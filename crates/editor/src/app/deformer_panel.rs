@@ -726,6 +726,35 @@ mod tests {
     }
 
     #[test]
+    fn a_kelvinlet_grab_is_placed_at_the_selected_brush() {
+        use crate::app::brush_path::BrushPath;
+        use sinew_core::brush::{Brush, Shape};
+        let mut scene = Scene::default_scene();
+        scene.deformers.clear();
+        let at = Vec3::new(3.0, -2.0, 1.0);
+        scene.brushes = vec![
+            Brush::new(Shape::Sphere { radius: 0.5 }),
+            Brush::new(Shape::Sphere { radius: 0.2 }).at(at),
+        ];
+        let mut state = EditorState::for_scene(&scene, Persisted::default());
+        state.select(Some(BrushPath::top(1)));
+        let Deformer::Kelvinlet(k) = new_deformer(&scene, &state, DeformerKind::Kelvinlet) else {
+            panic!("a Kelvinlet");
+        };
+        assert!(k.centre.abs_diff_eq(at, 1e-4), "{}", k.centre);
+        assert!(
+            (k.radius - 0.2).abs() < 1e-4,
+            "half the brush's box: {}",
+            k.radius
+        );
+        // The lattice still fits the whole scene.
+        let Deformer::Ffd(f) = new_deformer(&scene, &state, DeformerKind::Ffd) else {
+            panic!("an FFD");
+        };
+        assert!(f.min.x < -0.5 && f.max.x > at.x + 0.2);
+    }
+
+    #[test]
     fn a_shown_angle_is_stored_unchanged_until_edited() {
         // Degrees round-trip through f32 inexactly; the panel must not write back what it shows.
         let rate = (1..1000)
