@@ -129,7 +129,7 @@ pub fn rotation_from_degrees(degrees: Vec3) -> Mat3 {
 const DEGREE_STEP: f32 = 1e-4;
 
 /// The Euler angles in degrees (about x, then y, then z) of the rotation `m`, to
-/// [`DEGREE_STEP`], with no negative zeros.
+/// `DEGREE_STEP`, with no negative zeros.
 pub fn degrees_from_rotation(m: Mat3) -> Vec3 {
     // R = Rz·Ry·Rx is glam's ZYX order, which returns the angles as (z, y, x).
     let (z, y, x) = Quat::from_mat3(&m).normalize().to_euler(EulerRot::ZYX);
