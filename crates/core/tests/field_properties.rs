@@ -1,7 +1,7 @@
 //! Properties of compiled fields: every node kind respects its Lipschitz bound, exact primitives
 //! are exact distances, and colours blend with the distance blend.
 //!
-//! Every property test draws from a fixed seed ([`FIXED_SEED`]), so a run of the suite is
+//! Every property test draws from a fixed seed (`common::FIXED_SEED`), so a run of the suite is
 //! reproducible and CI cannot fail by chance. To hunt for new failures, run with fresh seeds:
 //! `SINEW_FRESH_SEEDS=1 cargo test -p sinew-core --test field_properties` (or set
 //! `PROPTEST_RNG_SEED=N` to replay one seed). A failure found that way is written to
@@ -9,33 +9,13 @@
 //! replayed first on every later run, fixed seed or not.
 
 use glam::{UVec3, Vec2, Vec3};
+mod common;
+
+use common::config;
 use proptest::prelude::*;
-use proptest::test_runner::{FileFailurePersistence, RngSeed};
 use sinew_core::brush::{Brush, CsgOp, Displace, Repeat, Shape, Transform};
 use sinew_core::ir::{Op, Program, compile_brushes};
 use sinew_core::validate::{FieldPath, Validate};
-
-/// The seed every property test draws from unless `SINEW_FRESH_SEEDS` or `PROPTEST_RNG_SEED` is set.
-const FIXED_SEED: u64 = 0x05EE_D0FF_1E1D;
-
-/// `cases` cases from the fixed seed, or from a fresh one when `SINEW_FRESH_SEEDS` is set
-/// (`PROPTEST_RNG_SEED`, read by proptest itself, wins over both).
-fn config(cases: u32) -> ProptestConfig {
-    let mut config = ProptestConfig {
-        cases,
-        // Beside this file: proptest's default looks for a `lib.rs` above it, finds none and
-        // says so on every run.
-        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
-            "proptest-regressions",
-        ))),
-        ..ProptestConfig::default()
-    };
-    let fresh = std::env::var_os("SINEW_FRESH_SEEDS").is_some();
-    if !fresh && std::env::var_os("PROPTEST_RNG_SEED").is_none() {
-        config.rng_seed = RngSeed::Fixed(FIXED_SEED);
-    }
-    config
-}
 
 fn vec3(lo: f32, hi: f32) -> impl Strategy<Value = Vec3> {
     (lo..hi, lo..hi, lo..hi).prop_map(|(x, y, z)| Vec3::new(x, y, z))

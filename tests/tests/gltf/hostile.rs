@@ -68,6 +68,23 @@ fn an_output_accessor_of_an_unreadable_type_is_refused() {
 }
 
 #[test]
+fn a_primitive_naming_a_missing_position_accessor_is_refused() {
+    // Found by the fuzzer (crates/core/tests/fuzz_inputs.rs): the gltf crate's own validation
+    // indexed the accessor list with it and panicked.
+    let m = refused("position-accessor", |d| {
+        d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(100001)
+    });
+    assert_says(
+        &m,
+        &[
+            "mesh 0 primitive 0",
+            "\"POSITION\" names accessor 100001",
+            "7 accessors",
+        ],
+    );
+}
+
+#[test]
 fn node_graphs_that_are_not_trees_are_refused() {
     let m = refused("own-child", |d| d["nodes"][2]["children"] = json!([2]));
     assert_says(&m, &["node 2 is its own child"]);

@@ -108,6 +108,33 @@ pub(super) fn check_document(file: &str, doc: &::gltf::Document) -> Result<(), I
     Ok(())
 }
 
+/// Checks what the crate's own validation assumes: every mesh primitive's `POSITION`
+/// accessor exists (its validation reads that accessor's bounds without a range check).
+pub(super) fn check_before_validation(
+    file: &str,
+    json: &::gltf::json::Root,
+) -> Result<(), ImportError> {
+    let accessors = json.accessors.len();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &primitive.attributes {
+                if index.value() >= accessors {
+                    let semantic = serde_json::to_string(semantic).unwrap_or_default();
+                    return Err(ImportError::Graph {
+                        file: file.to_owned(),
+                        reason: format!(
+                            "mesh {m} primitive {p}: attribute {semantic} names accessor {}, \
+                             but the file has {accessors} accessors",
+                            index.value()
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Checks that `accessor` can be read as `expected`: its shape and component type, at least one
 /// element, and no sparse storage (which sinew does not read).
 pub(super) fn check_accessor(
@@ -137,8 +164,40 @@ pub(super) fn check_accessor(
             names(expected.types)
         ));
     }
-    if accessor.view().is_none() {
+    let Some(view) = accessor.view() else {
         return Err(format!("accessor {index} has no buffer view"));
+    };
+    // The readers assert each element fits in what is left of the view: check the strides and
+    // extents they would meet.
+    let element = accessor.size();
+    let stride = view.stride().unwrap_or(element);
+    if stride < element {
+        return Err(format!(
+            "accessor {index}: its buffer view's stride of {stride} bytes is shorter than an \
+             element ({element} bytes)"
+        ));
+    }
+    let needed = (accessor.count() - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(element))
+        .and_then(|n| n.checked_add(accessor.offset()));
+    if needed.is_none_or(|n| n > view.length()) {
+        return Err(format!(
+            "accessor {index} reaches past the end of buffer view {} ({} bytes)",
+            view.index(),
+            view.length()
+        ));
+    }
+    if view
+        .offset()
+        .checked_add(view.length())
+        .is_none_or(|end| end > view.buffer().length())
+    {
+        return Err(format!(
+            "buffer view {} reaches past the end of buffer {}",
+            view.index(),
+            view.buffer().index()
+        ));
     }
     Ok(())
 }

@@ -46,10 +46,19 @@ impl GltfFile {
             },
         })?;
         let bytes = data.len() as u64;
-        let gltf = ::gltf::Gltf::from_slice(&data).map_err(|e| ImportError::Parse {
+        let parse = |e: ::gltf::Error| ImportError::Parse {
             file: file.clone(),
             message: e.to_string(),
-        })?;
+        };
+        // The crate's own validation indexes a primitive's POSITION accessor unchecked: check
+        // that first, then validate.
+        let unvalidated = ::gltf::Gltf::from_slice_without_validation(&data).map_err(parse)?;
+        super::checks::check_before_validation(&file, unvalidated.document.as_json())?;
+        let gltf = ::gltf::Gltf {
+            document: ::gltf::Document::from_json(unvalidated.document.into_json())
+                .map_err(parse)?,
+            blob: unvalidated.blob,
+        };
         super::checks::check_document(&file, &gltf.document)?;
         let folder = path.parent().unwrap_or(Path::new("."));
         let mut total = bytes;

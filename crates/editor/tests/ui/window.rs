@@ -3,7 +3,7 @@
 //!
 //! Needs `Xvfb` (scripts/test installs `xvfb xauth`) and lavapipe, as scripts/test sets up.
 
-mod xvfb;
+use crate::xvfb;
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

@@ -6,8 +6,6 @@
 //! The paint callback records a frame when kittest renders, so these tests render each step.
 //! Run through `scripts/test` (or with lavapipe set up as it does).
 
-mod common;
-
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use sinew_core::brush::Shape;

@@ -4,7 +4,7 @@
 //!
 //! Needs `Xvfb` and lavapipe, as scripts/test sets up.
 
-mod xvfb;
+use crate::xvfb;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -23,7 +23,7 @@ fn a_killed_editor_leaves_a_recovery_file_that_the_next_start_offers_and_loads()
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scene_file = dir.join("arm.ron");
-    let written = include_str!("../../../assets/scenes/arm.ron");
+    let written = include_str!("../../../../assets/scenes/arm.ron");
     std::fs::write(&scene_file, written).unwrap();
     let recovery_dir = dir.join("recovery");
     let recovery_file = recovery_dir.join("recovery.ron");

@@ -1,7 +1,7 @@
 //! The deformer stack panel, driven through the real app with kittest: add from the menu, edit a
 //! typed value, the loader's refusals, reorder, duplicate and delete, each one undo step.
 
-mod common;
+use crate::common;
 
 use common::{scene, snapshot};
 use eframe::egui::{self, Key, Modifiers, accesskit::Role};

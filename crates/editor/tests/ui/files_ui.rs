@@ -2,7 +2,7 @@
 //! saving a hand-written file unchanged and changed, the history panel, dropping files on the
 //! window, and the recovery offer at start-up.
 
-mod common;
+use crate::common;
 
 use common::{add_from_menu, default_harness, harness, scene};
 use eframe::egui::{self, Key, Modifiers, accesskit::Role};
@@ -128,7 +128,7 @@ fn drop_file(h: &mut Harness<'_, SinewApp>, path: &Path) {
 fn dropping_a_scene_opens_it_asking_first_and_other_files_get_a_message() {
     let dir = temp_dir("drop");
     let path = dir.join("arm.ron");
-    let arm = include_str!("../../../assets/scenes/arm.ron");
+    let arm = include_str!("../../../../assets/scenes/arm.ron");
     std::fs::write(&path, arm).unwrap();
     let picture = dir.join("picture.png");
     std::fs::write(&picture, b"not a scene").unwrap();

@@ -4,7 +4,7 @@
 //!
 //! Snapshots render on wgpu: run through `scripts/test` (or with lavapipe set up as it does).
 
-mod common;
+use crate::common;
 
 use common::{default_harness, harness, scene, snapshot, snapshot_harness};
 use eframe::egui::{self, Key, Modifiers, PointerButton, Pos2, accesskit::Role};

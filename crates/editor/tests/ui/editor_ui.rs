@@ -3,7 +3,7 @@
 //!
 //! Snapshots render on wgpu: run through `scripts/test` (or with lavapipe set up as it does).
 
-mod common;
+use crate::common;
 
 use common::{
     add_from_menu, click_at, default_harness, harness, scene, snapshot, snapshot_harness,

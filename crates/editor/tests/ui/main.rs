@@ -1,0 +1,19 @@
+//! The editor through its real UI, in one test binary: kittest drives the app (menus, panels,
+//! the viewport, gizmos, files, snapshots), and the window tests start the real `sinew` binary
+//! under Xvfb. One binary rather than eight because each links egui, eframe and wgpu, which
+//! costs this 2-core machine most of a minute per binary in `scripts/test`.
+//!
+//! Snapshots and windows render on wgpu: run through `scripts/test` (or with lavapipe and Xvfb
+//! set up as it does).
+
+mod common;
+mod xvfb;
+
+mod deformer_panel_ui;
+mod editor_ui;
+mod files_ui;
+mod gpu_viewport_ui;
+mod overlays_ui;
+mod recovery_window;
+mod transform_ui;
+mod window;
