@@ -2,10 +2,11 @@
 //! (`assets/deformed/creature-grab.ron`), each case against `plain` in the same run:
 //!
 //! - `plain`: a frame with every stage already built (compiled scene, hulls): the trace alone.
-//! - `orbit`: the camera moves; only the view's hull subdivision is rebuilt.
+//! - `orbit`: the camera moves; no hull stage is rebuilt (subdivision for the view is off by
+//!   default; on, it would be the one stage an orbit rebuilds).
 //! - `deformer edit`: the Kelvinlet's centre moves; the compiled scene is updated
-//!   ([`CompiledScene::update`], constants only) and the hull deformed and subdivided again, the
-//!   undeformed hull reused.
+//!   ([`CompiledScene::update`], constants only) and the hull deformed again, the undeformed
+//!   hull reused.
 //! - `brush edit`: a brush grows; the undeformed hull is rebuilt too.
 //! - `brush drag`: a brush moves by ±1 mm with [`HullStages::set_reuse_enclosing`] on, as the
 //!   editor does during a drag: the undeformed hull is kept while it provably encloses the shape.
