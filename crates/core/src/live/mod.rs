@@ -21,12 +21,15 @@
 //! - [`Tracer`] is the one interface over backends; [`CpuTracer`] is the CPU reference (the GPU
 //!   renderer in `sinew-gpu` implements it too). Every trace takes a [`RenderControl`] for
 //!   progress and cancellation.
+//! - [`pick_on_cpu`] finds the surface under one pixel by the same trace that draws it (the
+//!   curved ray for a deformed view), for selection and the 3D cursor.
 //!
 //! [`RenderControl`]: crate::trace::RenderControl
 
 mod background;
 mod compiled;
 mod hulls;
+mod pick;
 mod reuse;
 mod tracer;
 mod viewport;
@@ -38,6 +41,7 @@ mod update_tests;
 
 pub use compiled::{CompiledScene, Field, StageKeys, Update};
 pub use hulls::{HullBuilds, HullStages};
+pub use pick::{SurfacePick, pick_on_cpu};
 pub use reuse::field_change_bound;
 pub use tracer::{CpuTracer, TraceError, Tracer};
 pub use viewport::{Quality, Viewport};

@@ -71,16 +71,18 @@ pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
             let mut e4 = program.evaluator::<4>();
             for i in 0..w as usize {
                 let dir = rays.direction(i as u32, j as u32);
-                let interval = program
-                    .bounds
-                    .ray_interval(origin, dir)
-                    .map(|(a, b)| (a, b.min(job.settings.max_distance)))
-                    .filter(|(a, b)| a <= b);
-                let Some((t0, t1)) = interval else {
+                let traced = trace_pixel(
+                    program,
+                    &mut e1,
+                    origin,
+                    dir,
+                    job.settings.max_distance,
+                    &limits,
+                );
+                let Some(r) = traced else {
                     color[i] = background(&job.light, dir);
                     continue;
                 };
-                let r = sphere_trace(&mut e1, origin, dir, t0, t1, &limits);
                 evals[i] = r.evals;
                 term[i] = r.termination;
                 if r.termination != Termination::Hit {
@@ -103,4 +105,23 @@ pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
             control.row_done();
         });
     out
+}
+
+/// Sphere-traces one pixel's ray `origin + t·dir` through `program` within its bounds and
+/// `max_distance`; `None` where the ray misses the bounds. [`render`] runs it for every pixel and
+/// [`crate::live::pick`] for the one under a click.
+pub(crate) fn trace_pixel(
+    program: &Program,
+    eval: &mut crate::eval::Evaluator<'_, 1>,
+    origin: glam::Vec3,
+    dir: glam::Vec3,
+    max_distance: f32,
+    limits: &TraceLimits,
+) -> Option<super::sphere::TraceResult> {
+    let (t0, t1) = program
+        .bounds
+        .ray_interval(origin, dir)
+        .map(|(a, b)| (a, b.min(max_distance)))
+        .filter(|(a, b)| a <= b)?;
+    Some(sphere_trace(eval, origin, dir, t0, t1, limits))
 }

@@ -191,6 +191,12 @@ impl SinewApp {
         self.runtime.viewport.wait_for_full(timeout)
     }
 
+    /// Blocks until every click in a deformed view has its pick (applied by the next frame) or
+    /// `timeout` passed; whether they all came. For tests, never the UI thread.
+    pub fn wait_for_picks(&mut self, timeout: Duration) -> bool {
+        self.runtime.viewport.wait_for_picks(timeout)
+    }
+
     fn replace_project(&mut self, project: Project) {
         self.history = History::new(&project.scene);
         self.state = EditorState::for_scene(&project.scene, self.state.persisted.clone());

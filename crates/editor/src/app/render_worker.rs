@@ -211,10 +211,13 @@ impl Drop for RenderWorker {
 }
 
 /// The scene as compiled for the current requests, with what it was compiled from.
-struct Compiled {
-    scene: Arc<Scene>,
-    method: Method,
-    compiled: CompiledScene,
+pub(super) struct Compiled {
+    /// The scene it was compiled from (hidden brushes and deformers left out).
+    pub scene: Arc<Scene>,
+    /// The method that draws it ([`prepare`]).
+    pub method: Method,
+    /// The compiled scene.
+    pub compiled: CompiledScene,
 }
 
 /// The last full-resolution render, kept to recolour it when only the overlays change.
@@ -276,9 +279,7 @@ fn frame_of(
 }
 
 fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn Fn()) {
-    let mut hulls = HullStages::new(CurveOptions::default());
-    let mut hull_resolution = None;
-    let mut current: Option<Compiled> = None;
+    let mut stages = SceneStages::new();
     let mut last_full: Option<LastFull> = None;
     let mut wires = WireCache::default();
     while let Ok(mut job) = jobs.recv() {
@@ -319,33 +320,27 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             repaint();
             continue;
         };
-        let stale = current
-            .as_ref()
-            .is_none_or(|c| !Arc::ptr_eq(&c.scene, &scene) && *c.scene != *scene);
-        if stale {
-            if scene.render.hull_resolution != hull_resolution {
-                hull_resolution = scene.render.hull_resolution;
-                hulls = HullStages::new(CurveOptions::for_scene(&scene));
+        if let Err(message) = stages.bring_to(&scene) {
+            if events
+                .send(WorkerEvent::Failed {
+                    request: job.id,
+                    message,
+                })
+                .is_err()
+            {
+                return;
             }
-            match compile(&mut current, &scene) {
-                Ok(()) => {}
-                Err(message) => {
-                    current = None;
-                    if events
-                        .send(WorkerEvent::Failed {
-                            request: job.id,
-                            message,
-                        })
-                        .is_err()
-                    {
-                        return;
-                    }
-                    repaint();
-                    continue;
-                }
-            }
+            repaint();
+            continue;
         }
-        let Some(c) = &current else { continue };
+        let SceneStages {
+            current: Some(c),
+            hulls,
+            ..
+        } = &mut stages
+        else {
+            continue;
+        };
         for downscale in levels(job.request.width, job.request.height) {
             if job.cancel.is_cancelled() {
                 break;
@@ -361,7 +356,7 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             // shape; the full-resolution frame equals a fresh render bit for bit.
             hulls.set_reuse_enclosing(downscale > 1);
             let control = RenderControl::silent().cancelled_by(&job.cancel);
-            let event = match CpuTracer.trace(&c.compiled, &mut hulls, &view, &control) {
+            let event = match CpuTracer.trace(&c.compiled, hulls, &view, &control) {
                 Ok(result) => {
                     // The curved methods' hull, from the stages the trace just used (cached).
                     let hull = (c.method != Method::Undeformed)
@@ -448,6 +443,44 @@ pub(super) fn prepare(scene: &Scene) -> Result<(Method, Scene, Vec<SharedWeights
         scene.clone(),
         weights,
     ))
+}
+
+/// The compiled scene and the hull stages built for it, brought up to each new scene: the render
+/// worker's and the picker's.
+pub(super) struct SceneStages {
+    /// The scene as compiled for the latest request; `None` before the first or after a failure.
+    pub current: Option<Compiled>,
+    /// The hull stages, kept across requests (made anew when the scene's hull resolution changes).
+    pub hulls: HullStages,
+    hull_resolution: Option<u32>,
+}
+
+impl SceneStages {
+    /// Nothing compiled yet.
+    pub fn new() -> Self {
+        Self {
+            current: None,
+            hulls: HullStages::new(CurveOptions::default()),
+            hull_resolution: None,
+        }
+    }
+
+    /// Brings the compiled scene to `scene` (nothing to do when it is the same scene); on an error
+    /// nothing stays compiled.
+    pub fn bring_to(&mut self, scene: &Arc<Scene>) -> Result<(), String> {
+        let stale = self
+            .current
+            .as_ref()
+            .is_none_or(|c| !Arc::ptr_eq(&c.scene, scene) && *c.scene != **scene);
+        if !stale {
+            return Ok(());
+        }
+        if scene.render.hull_resolution != self.hull_resolution {
+            self.hull_resolution = scene.render.hull_resolution;
+            self.hulls = HullStages::new(CurveOptions::for_scene(scene));
+        }
+        compile(&mut self.current, scene).inspect_err(|_| self.current = None)
+    }
 }
 
 /// Brings `current` to `scene`: a constants-only update of the compiled scene when the method

@@ -41,6 +41,10 @@ pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &Edit
                 ui.label("waiting for the first image");
             }
         }
+        if viewport.picking() {
+            ui.separator();
+            ui.label("picking…");
+        }
         if !viewport.worker_running() {
             ui.separator();
             ui.colored_label(ui.visuals().error_fg_color, "the renderer stopped");

@@ -7,7 +7,9 @@ use super::actions::Action;
 use super::editor_state::EditorState;
 use super::gpu_viewport::GpuViewport;
 use super::overlays::{self, BoundsCache, FrameOverlay, PaintInput, Projection, place_cursor};
-use super::pick::pick;
+use super::pick::{
+    PickAnswer, PickPurpose, PickRequest, Picker, pick_now, pixel_at, selection_action,
+};
 use super::render_worker::{RenderRequest, RenderWorker, RenderedFrame, WorkerEvent};
 use eframe::egui;
 use sinew_core::camera::Camera;
@@ -51,13 +53,16 @@ pub struct ViewportRuntime {
     bounds: BoundsCache,
     /// The GPU viewport, where it draws instead of the worker.
     gpu: Option<GpuViewport>,
+    /// The thread that picks in deformed views.
+    picker: Picker,
 }
 
 impl ViewportRuntime {
     /// Starts the render worker; `repaint` wakes the UI when an image arrives.
-    pub fn new(repaint: impl Fn() + Send + 'static) -> Self {
+    pub fn new(repaint: impl Fn() + Clone + Send + 'static) -> Self {
         Self {
-            worker: RenderWorker::spawn(repaint),
+            worker: RenderWorker::spawn(repaint.clone()),
+            picker: Picker::spawn(repaint),
             texture: None,
             next_image: None,
             shown: None,
@@ -112,6 +117,11 @@ impl ViewportRuntime {
         self.shown
             .as_ref()
             .is_some_and(|s| s.request == self.worker.latest() && s.downscale == 1)
+    }
+
+    /// Whether a click in a deformed view waits for its pick.
+    pub fn picking(&self) -> bool {
+        self.picker.is_busy()
     }
 
     /// Whether the worker thread is alive.
@@ -211,6 +221,12 @@ impl ViewportRuntime {
         self.worker.submit(request);
     }
 
+    /// Blocks until every pick sent has its answer (applied by the next frame) or `timeout`
+    /// passed; whether they all came. For tests, never the UI thread.
+    pub fn wait_for_picks(&mut self, timeout: Duration) -> bool {
+        self.picker.wait(timeout)
+    }
+
     /// Blocks until the newest request's full-resolution image arrived or `timeout` passed.
     pub fn wait_for_full(&mut self, timeout: Duration) -> bool {
         if self.gpu.is_some() {
@@ -267,35 +283,45 @@ pub fn viewport_ui(
     let modifiers = ui.input(|i| i.modifiers);
     let [w, h] = runtime.size_px;
     let camera = fit_width(state.camera.camera(), w, h);
-    let pixel_at = |pos: egui::Pos2| {
-        let px = (pos - rect.min) * ppp;
-        (
-            (px.x.max(0.0) as u32).min(w.saturating_sub(1)),
-            (px.y.max(0.0) as u32).min(h.saturating_sub(1)),
-        )
-    };
-    if let Some(pos) = response
+    let clicked = response
         .clicked()
         .then(|| response.interact_pointer_pos())
         .flatten()
         .filter(|_| !modifiers.alt)
-    {
-        let picked = pick(scene, &state.hidden, &camera, (w, h), pixel_at(pos));
-        action = match picked {
-            Some(path) if modifiers.shift => Some(Action::ToggleSelected(path)),
-            // Shift+click on the background keeps the selection.
-            None if modifiers.shift => None,
-            picked => Some(Action::Select(picked)),
-        };
-    }
-    if let Some(pos) = response
+        .map(|_| PickPurpose::Select {
+            add: modifiers.shift,
+        });
+    let placed = response
         .secondary_clicked()
         .then(|| response.interact_pointer_pos())
         .flatten()
         .filter(|_| modifiers.shift)
+        .map(|_| PickPurpose::Cursor);
+    if let Some(purpose) = clicked.or(placed)
+        && let Some(pos) = response.interact_pointer_pos()
     {
-        let at = pixel_at(pos);
-        state.cursor = place_cursor(scene, &state.hidden, &camera, (w, h), at, state.cursor);
+        let drawn = state.drawn_scene(scene);
+        let shown = drawn.is_some();
+        let request = PickRequest {
+            scene: Arc::new(drawn.unwrap_or_else(|| scene.clone())),
+            camera,
+            size: (w, h),
+            pixel: pixel_at(pos, rect, ppp, (w, h)),
+            purpose,
+        };
+        // Nothing drawn: the background everywhere.
+        let now = if shown {
+            pick_now(&request)
+        } else {
+            Some(Ok(None))
+        };
+        match now {
+            Some(hit) => action = apply_pick(scene, state, PickAnswer { request, hit }),
+            None => runtime.picker.submit(request),
+        }
+    }
+    while let Some(answer) = runtime.picker.try_recv() {
+        action = apply_pick(scene, state, answer).or(action);
     }
 
     let painter = ui.painter_at(rect);
@@ -331,6 +357,32 @@ pub fn viewport_ui(
     }
     overlays::popover_ui(ui, rect, &mut state.persisted.overlays);
     action
+}
+
+/// What a pick's answer does: a selection change (returned), or the 3D cursor moved; a trace
+/// failure goes to the status bar.
+fn apply_pick(scene: &Scene, state: &mut EditorState, answer: PickAnswer) -> Option<Action> {
+    let hit = match answer.hit {
+        Ok(hit) => hit,
+        Err(message) => {
+            state.notice = Some(format!("cannot pick: {message}"));
+            return None;
+        }
+    };
+    let request = answer.request;
+    match request.purpose {
+        PickPurpose::Select { add } => selection_action(scene, &state.hidden, hit.as_ref(), add),
+        PickPurpose::Cursor => {
+            state.cursor = place_cursor(
+                hit.map(|h| h.point),
+                &request.camera,
+                request.size,
+                request.pixel,
+                state.cursor,
+            );
+            None
+        }
+    }
 }
 
 /// Orbit, pan and zoom from this frame's pointer input over the viewport.

@@ -11,9 +11,11 @@ use common::{
 use eframe::egui::{self, Key, Modifiers, PointerButton, Pos2, accesskit::Role};
 use egui_kittest::kittest::Queryable;
 use sinew_core::brush::Shape;
+use sinew_core::deform::{Deformer, Twist};
 use sinew_core::scene::Scene;
 use sinew_editor::app::{BrushPath, Project};
 use std::path::PathBuf;
+use std::time::Duration;
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("sinew-editor-{name}-{}", std::process::id()));
@@ -331,12 +333,40 @@ fn a_click_in_the_viewport_selects_the_brush_under_it() {
         .selection
         .clone()
         .expect("a brush was picked");
-    let name = &scene(&h).brushes[picked.last()].name;
+    let name = &scene(&h).brushes[picked.indices()[0]].name;
     assert!(
         ["body", "belly", "hind thigh left"].contains(&name.as_str()),
         "the click picked {name}"
     );
     click_at(&mut h, Pos2::new(420.0, 60.0));
+    assert_eq!(
+        h.state().state().selection,
+        None,
+        "a click on the sky deselects"
+    );
+}
+
+#[test]
+fn a_click_in_a_deformed_view_selects_along_the_curved_ray() {
+    // The creature twisted about its long axis: the picker thread traces the curved ray. The
+    // unit tests of app::pick and sinew_core::live::pick check the geometry; this checks that a
+    // click reaches the picker and its answer selects.
+    let mut creature = Scene::default_scene();
+    creature.deformers = vec![Deformer::Twist(Twist {
+        id: Default::default(),
+        origin: glam::Vec3::new(0.0, 0.8, 0.0),
+        axis: glam::Vec3::X,
+        rate: 0.35,
+    })];
+    let mut h = harness(Project::new(creature));
+    click_at(&mut h, Pos2::new(420.0, 290.0));
+    assert!(h.state_mut().wait_for_picks(Duration::from_secs(120)));
+    h.run();
+    let picked = h.state().state().selection.clone();
+    assert!(picked.is_some(), "the click picked nothing");
+    click_at(&mut h, Pos2::new(420.0, 60.0));
+    assert!(h.state_mut().wait_for_picks(Duration::from_secs(120)));
+    h.run();
     assert_eq!(
         h.state().state().selection,
         None,

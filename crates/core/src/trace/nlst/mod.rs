@@ -8,10 +8,12 @@
 //! deformed hull ([`crate::hull`]) and stop where they leave it. See `docs/nlst.md`.
 
 mod curve;
+mod pixel;
 mod render;
 
 pub(crate) use curve::velocity_det;
 pub use curve::{CurveField, CurveRay, naive_trace, nlst_trace};
+pub(crate) use pixel::{CurvedRays, PixelScratch, gap_evaluator};
 pub(crate) use render::shade_deformed;
 pub use render::{CurveMethod, NlstStats, render_curved, render_nlst};
 

@@ -1,13 +1,13 @@
 //! The parallel image loop of the curved-ray tracers: hull intervals, tracing, shading.
 
-use super::curve::{CurveField, CurveRay, newton, velocity};
-use super::{NlstResult, NlstSettings, naive_trace, nlst_trace};
+use super::NlstSettings;
+use super::curve::{CurveField, newton, velocity};
+use super::pixel::{CurvedRays, PixelScratch, gap_evaluator};
 use crate::deform::Deform;
 use crate::hull::{HullBvh, HullError, HullMesh, HullSettings, build_hull};
-use crate::image::{Render, Termination};
+use crate::image::Render;
 use crate::ir::Program;
 use crate::trace::shade::{ShadeScale, background, shade};
-use crate::trace::sphere::TraceLimits;
 use crate::trace::{RenderControl, RenderJob};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -68,24 +68,7 @@ pub fn render_curved(
     let bvh = HullBvh::build(hull);
     let (w, h) = (job.settings.width, job.settings.height);
     let rays = job.camera.rays(w, h);
-    let limits = TraceLimits {
-        lipschitz: program.lipschitz,
-        hit_per_distance: job.settings.hit_threshold * rays.pixel_angle(),
-        max_iterations: job.settings.max_iterations,
-    };
-    let gap_limits = TraceLimits {
-        lipschitz: edits.map_or(1.0, |p| p.lipschitz.max(1e-6)),
-        ..limits
-    };
     let size = program.bounds.size().length();
-    // The Euler threshold is relative to the scene, so the integrator behaves alike at any scale.
-    let method = match method {
-        CurveMethod::Nlst(mut s) => {
-            s.euler_below *= size;
-            CurveMethod::Nlst(s)
-        }
-        other => other,
-    };
     let scale = ShadeScale {
         size,
         lipschitz: program.lipschitz.max(edits.map_or(0.0, |p| p.lipschitz)),
@@ -96,6 +79,15 @@ pub fn render_curved(
     let deformer_total = AtomicU64::new(0);
     let folds = AtomicU32::new(0);
     let origin = rays.origin();
+    let curved = CurvedRays::new(
+        program,
+        edits,
+        deform,
+        (hull, &bvh),
+        method,
+        &rays,
+        &job.settings,
+    );
     out.color
         .par_chunks_mut(w as usize)
         .zip(out.depth.par_chunks_mut(w as usize))
@@ -116,141 +108,18 @@ pub fn render_curved(
                 edits: edits_eval.as_mut(),
                 edits_lipschitz: edits.map_or(0.0, |p| p.lipschitz),
             };
-            let (mut hits, mut intervals, mut gaps) = (Vec::new(), Vec::new(), Vec::new());
-            // The edits alone (the deformed shape absent: a huge input; not +inf, which smooth
-            // joins would turn into inf · 0), for stretches outside the hull, which encloses
-            // the deformed shape.
-            let mut gap_eval = edits.map(|p| {
-                let mut e = p.evaluator::<1>();
-                e.set_input([ABSENT], [Vec3::ZERO]);
-                e
-            });
+            let mut gap_eval = edits.map(gap_evaluator);
+            let mut scratch = PixelScratch::default();
             let mut row_deformer = 0u64;
             for i in 0..w as usize {
                 let dir = rays.direction(i as u32, j as u32);
-                bvh.intervals(
-                    origin,
-                    dir,
-                    job.settings.max_distance,
-                    &mut hits,
-                    &mut intervals,
-                );
-                let mut found: Option<NlstResult> = None;
-                // Stretches of the ray outside the hull where the edits may still be hit.
-                gaps.clear();
-                if let Some((e0, e1)) = edits
-                    .and_then(|p| p.bounds.ray_interval(origin, dir))
-                    .map(|(a, b)| (a, b.min(job.settings.max_distance)))
-                {
-                    edit_gaps(&intervals, e0, e1, &mut gaps);
-                }
-                let mut gap = 0;
-                let mut failure = None;
-                for (k, iv) in intervals.iter().enumerate() {
-                    // Gaps before this interval come first along the ray.
-                    if let Some(hit) = trace_gaps(
-                        &mut gaps,
-                        &mut gap,
-                        iv.start,
-                        gap_eval.as_mut(),
-                        &gap_limits,
-                        origin,
-                        dir,
-                    ) {
-                        evals[i] += hit.evals;
-                        if hit.termination == Termination::Hit {
-                            found = Some(gap_hit(deform, hit, origin, dir));
-                            break;
-                        }
-                    }
-                    let start = match iv.entry {
-                        Some(hit) => hit.undeformed_point(hull),
-                        None => match deform.invert(origin, origin) {
-                            Ok(inv) => inv.point,
-                            Err(_) => {
-                                failure.get_or_insert(Termination::NewtonFailure);
-                                continue;
-                            }
-                        },
-                    };
-                    let ray = CurveRay {
-                        origin,
-                        dir,
-                        t_start: iv.start,
-                        t_end: iv.end,
-                    };
-                    let r = match method {
-                        CurveMethod::Nlst(settings) => {
-                            nlst_trace(&mut field, deform, &ray, start, &limits, &settings)
-                        }
-                        CurveMethod::Naive {
-                            step_scale,
-                            newton_start,
-                        } => naive_trace(
-                            &mut field,
-                            deform,
-                            &ray,
-                            start,
-                            &limits,
-                            step_scale,
-                            newton_start,
-                        ),
-                    };
-                    if k == 0 {
-                        // E(p) of the start point actually used (Newton-refined when on).
-                        let refined = match method {
-                            CurveMethod::Nlst(NlstSettings {
-                                newton_start: true, ..
-                            })
-                            | CurveMethod::Naive {
-                                newton_start: true, ..
-                            } if r.sdf_evals > 0 => {
-                                newton(deform, start, origin + dir * iv.start, 3).0
-                            }
-                            _ => start,
-                        };
-                        let footprint = rays.pixel_angle() * iv.start.max(1e-6);
-                        err[i] = (deform.forward(refined) - (origin + dir * iv.start)).length()
-                            / footprint;
-                    }
-                    evals[i] += r.sdf_evals;
-                    row_deformer += u64::from(r.deformer_evals);
-                    if r.fold_over {
-                        folds.fetch_add(1, Ordering::Relaxed);
-                    }
-                    term[i] = r.termination;
-                    if r.termination == Termination::Hit {
-                        found = Some(r);
-                        break;
-                    }
-                    if r.termination.is_failure() {
-                        failure.get_or_insert(r.termination);
-                    }
-                }
-                if found.is_none()
-                    && let Some(hit) = trace_gaps(
-                        &mut gaps,
-                        &mut gap,
-                        f32::INFINITY,
-                        gap_eval.as_mut(),
-                        &gap_limits,
-                        origin,
-                        dir,
-                    )
-                {
-                    evals[i] += hit.evals;
-                    term[i] = hit.termination;
-                    if hit.termination == Termination::Hit {
-                        found = Some(gap_hit(deform, hit, origin, dir));
-                    }
-                }
-                if found.is_none()
-                    && let Some(reason) = failure
-                {
-                    // A later interval's clean miss does not hide an earlier failure.
-                    term[i] = reason;
-                }
-                let Some(r) = found else {
+                let traced = curved.trace(&mut field, gap_eval.as_mut(), &mut scratch, dir);
+                evals[i] += traced.evals;
+                row_deformer += traced.deformer_evals;
+                folds.fetch_add(traced.fold_overs, Ordering::Relaxed);
+                term[i] = traced.termination;
+                err[i] = traced.start_error;
+                let Some(r) = traced.found else {
                     color[i] = background(&light, dir);
                     continue;
                 };
@@ -300,78 +169,6 @@ fn spectral_norm(m: glam::Mat3) -> f32 {
         v = (mtm * v).normalize_or(Vec3::X);
     }
     (m * v).length()
-}
-
-/// The value standing for "no deformed shape here" in the edits' input.
-const ABSENT: f32 = 1e30;
-
-/// The parts of `[e0, e1]` outside every hull interval, in order.
-fn edit_gaps(intervals: &[crate::hull::HullInterval], e0: f32, e1: f32, out: &mut Vec<(f32, f32)>) {
-    let mut t = e0;
-    for iv in intervals {
-        if iv.start > t {
-            out.push((t, iv.start.min(e1)));
-        }
-        t = t.max(iv.end);
-        if t >= e1 {
-            return;
-        }
-    }
-    if t < e1 {
-        out.push((t, e1));
-    }
-}
-
-/// Sphere-traces the edits alone over the gaps that start before `before`, from `*next` on;
-/// returns the first hit, or the last miss's cost.
-fn trace_gaps(
-    gaps: &mut [(f32, f32)],
-    next: &mut usize,
-    before: f32,
-    eval: Option<&mut crate::eval::Evaluator<'_, 1>>,
-    limits: &TraceLimits,
-    origin: Vec3,
-    dir: Vec3,
-) -> Option<crate::trace::sphere::TraceResult> {
-    let eval = eval?;
-    let mut cost = 0;
-    while *next < gaps.len() && gaps[*next].0 < before {
-        let (a, b) = gaps[*next];
-        *next += 1;
-        if b <= a {
-            continue;
-        }
-        let mut r = crate::trace::sphere::sphere_trace(eval, origin, dir, a, b, limits);
-        r.evals += cost;
-        cost = r.evals;
-        if r.termination == Termination::Hit {
-            return Some(r);
-        }
-    }
-    (cost > 0).then_some(crate::trace::sphere::TraceResult {
-        t: before,
-        termination: Termination::Miss,
-        evals: cost,
-    })
-}
-
-/// A hit on an edit outside the hull, as a curve-trace result (x̂ = D⁻¹ of the hit by Newton).
-fn gap_hit(
-    deform: &dyn Deform,
-    hit: crate::trace::sphere::TraceResult,
-    origin: Vec3,
-    dir: Vec3,
-) -> NlstResult {
-    let p = origin + dir * hit.t;
-    let x_hat = deform.invert(p, p).map_or(p, |inv| inv.point);
-    NlstResult {
-        t: hit.t,
-        x_hat,
-        termination: Termination::Hit,
-        sdf_evals: 0,
-        deformer_evals: 0,
-        fold_over: false,
-    }
 }
 
 /// The deformed field as shading samples it: at a deformed point p, x̂ = D⁻¹(p) by Newton

@@ -1,31 +1,26 @@
 //! The 3D cursor: where Add puts new brushes. Shift+right click places it on the surface under
-//! the pointer (the same ray and hit as click-to-select); off the surface, or in a deformed
-//! scene (picking follows straight rays only), it goes to the point under the pointer at the
-//! cursor's current depth, as Blender does.
+//! the pointer (the same pick as click-to-select, along the curved ray in a deformed view); off
+//! the surface it goes to the point under the pointer at the cursor's current depth, as Blender
+//! does.
 
 use super::projection::Projection;
-use crate::app::brush_path::BrushPath;
-use crate::app::pick::surface_point;
 use eframe::egui;
 use glam::Vec3;
 use sinew_core::camera::Camera;
-use sinew_core::scene::Scene;
-use std::collections::BTreeSet;
 
 /// Radius of the cursor's ring, in points.
 const RING: f32 = 9.0;
 
 /// Where Shift+right click at pixel `pixel` of a `size` view through `camera` puts the cursor
-/// that is now at `current`.
+/// that is now at `current`, given the surface point the pick found there (`None`: background).
 pub fn place_cursor(
-    scene: &Scene,
-    hidden: &BTreeSet<BrushPath>,
+    hit: Option<Vec3>,
     camera: &Camera,
     size: (u32, u32),
     pixel: (u32, u32),
     current: Vec3,
 ) -> Vec3 {
-    if let Some(hit) = surface_point(scene, hidden, camera, size, pixel) {
+    if let Some(hit) = hit {
         return hit;
     }
     // The view-facing plane through the current cursor.
@@ -71,30 +66,20 @@ pub fn paint(painter: &egui::Painter, projection: &Projection, at: Vec3) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sinew_core::brush::{Brush, Shape};
 
     #[test]
     fn the_cursor_lands_on_the_surface_or_keeps_its_depth() {
-        let mut scene = Scene::default_scene();
-        scene.deformers.clear();
-        scene.brushes = vec![Brush::new(Shape::Sphere { radius: 1.0 })];
         let camera = Camera {
             eye: Vec3::new(0.0, 0.0, 5.0),
             target: Vec3::ZERO,
             up: Vec3::Y,
             fov_y: 40.0,
         };
-        let none = BTreeSet::new();
-        let hit = place_cursor(&scene, &none, &camera, (101, 101), (50, 50), Vec3::ZERO);
-        assert!((hit - Vec3::new(0.0, 0.0, 1.0)).length() < 0.01, "{hit}");
-        let off = place_cursor(
-            &scene,
-            &none,
-            &camera,
-            (101, 101),
-            (2, 50),
-            Vec3::new(0.0, 0.0, 1.0),
-        );
+        let surface = Vec3::new(0.0, 0.0, 1.0);
+        let hit = place_cursor(Some(surface), &camera, (101, 101), (50, 50), Vec3::ZERO);
+        assert_eq!(hit, surface);
+        // On the background it keeps its depth: the view plane through it, under the pointer.
+        let off = place_cursor(None, &camera, (101, 101), (2, 50), surface);
         assert!((off.z - 1.0).abs() < 1e-4 && off.x < -1.0, "{off}");
     }
 }
