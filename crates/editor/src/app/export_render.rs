@@ -86,6 +86,8 @@ pub struct ExportRender {
     job: Option<ExportJob>,
     /// What the last export ended with (written, cancelled or why it failed).
     outcome: Option<String>,
+    /// The Browse… dialog open now, if any.
+    browse: Option<Receiver<Option<PathBuf>>>,
 }
 
 impl Default for ExportRender {
@@ -100,6 +102,7 @@ impl Default for ExportRender {
             },
             job: None,
             outcome: None,
+            browse: None,
         }
     }
 }
@@ -178,6 +181,15 @@ impl ExportRender {
     /// The dialog (when open) and the progress of the export in flight.
     pub fn ui(&mut self, ctx: &egui::Context, scene: &Scene) {
         self.poll();
+        if let Some(rx) = &self.browse
+            && let Ok(picked) = rx.try_recv()
+        {
+            self.browse = None;
+            if let Some(path) = picked {
+                let path = super::files::with_extension(path, "png");
+                self.settings.path = path.display().to_string();
+            }
+        }
         if !self.open {
             return;
         }
@@ -216,9 +228,24 @@ impl ExportRender {
                         .labelled_by(label.id);
                     ui.end_row();
                     let label = ui.label("File");
-                    ui.add(egui::TextEdit::singleline(&mut s.path).desired_width(220.0))
-                        .labelled_by(label.id)
-                        .on_hover_text("a .png path; missing folders are made");
+                    ui.horizontal(|ui| {
+                        ui.add(egui::TextEdit::singleline(&mut s.path).desired_width(220.0))
+                            .labelled_by(label.id)
+                            .on_hover_text("a .png path; missing folders are made");
+                        let browse = ui.add_enabled(self.browse.is_none(), egui::Button::new("Browse…"));
+                        if browse.on_hover_text("choose the file in a dialog").clicked() {
+                            let start_in = std::path::Path::new(&s.path)
+                                .parent()
+                                .filter(|p| p.is_dir())
+                                .map(std::path::Path::to_path_buf);
+                            let ctx = ctx.clone();
+                            self.browse = super::files::spawn_dialog(
+                                super::files::DialogKind::SavePng,
+                                start_in,
+                                move || ctx.request_repaint(),
+                            );
+                        }
+                    });
                     ui.end_row();
                 });
                 match &self.job {

@@ -31,22 +31,11 @@ impl FileDialogs {
         if self.pending.is_some() {
             return;
         }
-        let (tx, rx) = channel();
-        let spawned = std::thread::Builder::new()
-            .name("sinew file dialog".into())
-            .spawn(move || {
-                let mut dialog = rfd::FileDialog::new().add_filter("sinew scene", &["ron"]);
-                if let Some(dir) = start_in {
-                    dialog = dialog.set_directory(dir);
-                }
-                let picked = match purpose {
-                    Purpose::Open => dialog.pick_file(),
-                    Purpose::SaveAs => dialog.set_file_name("scene.ron").save_file(),
-                };
-                let _ = tx.send(picked);
-                repaint();
-            });
-        if spawned.is_ok() {
+        let kind = match purpose {
+            Purpose::Open => DialogKind::OpenScene,
+            Purpose::SaveAs => DialogKind::SaveScene,
+        };
+        if let Some(rx) = spawn_dialog(kind, start_in, repaint) {
             self.pending = Some((purpose, rx));
         }
     }
@@ -69,12 +58,61 @@ impl FileDialogs {
     }
 }
 
+/// Which file dialog: its filter, its default file name, and whether it picks or saves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DialogKind {
+    /// Pick a scene (`.ron`) to open.
+    OpenScene,
+    /// Choose where to save a scene (`.ron`).
+    SaveScene,
+    /// Choose where to write a PNG image.
+    SavePng,
+}
+
+/// Shows the rfd dialog `kind` on a thread of its own, starting in `start_in`; the receiver gets
+/// the picked path (`None`: cancelled), and `repaint` wakes the UI then. `None` when no thread
+/// could be started.
+pub fn spawn_dialog(
+    kind: DialogKind,
+    start_in: Option<PathBuf>,
+    repaint: impl Fn() + Send + 'static,
+) -> Option<Receiver<Option<PathBuf>>> {
+    let (tx, rx) = channel();
+    std::thread::Builder::new()
+        .name("sinew file dialog".into())
+        .spawn(move || {
+            let mut dialog = match kind {
+                DialogKind::OpenScene | DialogKind::SaveScene => {
+                    rfd::FileDialog::new().add_filter("sinew scene", &["ron"])
+                }
+                DialogKind::SavePng => rfd::FileDialog::new().add_filter("PNG image", &["png"]),
+            };
+            if let Some(dir) = start_in {
+                dialog = dialog.set_directory(dir);
+            }
+            let picked = match kind {
+                DialogKind::OpenScene => dialog.pick_file(),
+                DialogKind::SaveScene => dialog.set_file_name("scene.ron").save_file(),
+                DialogKind::SavePng => dialog.set_file_name("render.png").save_file(),
+            };
+            let _ = tx.send(picked);
+            repaint();
+        })
+        .ok()?;
+    Some(rx)
+}
+
 /// `path` with `.ron` added when it has no extension.
 fn with_ron_extension(path: PathBuf) -> PathBuf {
+    with_extension(path, "ron")
+}
+
+/// `path` with `.extension` added when it has none.
+pub fn with_extension(path: PathBuf, extension: &str) -> PathBuf {
     if path.extension().is_some() {
         path
     } else {
-        path.with_extension("ron")
+        path.with_extension(extension)
     }
 }
 

@@ -21,7 +21,7 @@
 
 use super::Persisted;
 use super::SinewApp;
-use super::overlays::FrameOverlay;
+use super::overlays::{FrameOverlay, WireCache};
 use super::render_worker::{self, levels, moves_nothing};
 use super::viewport::ShownFrame;
 use eframe::egui;
@@ -159,6 +159,8 @@ struct Wanted {
     width: u32,
     height: u32,
     dragging: bool,
+    /// Whether the hull overlay is on: the callback then hands out the hull's wireframe.
+    hull_overlay: bool,
     /// When the request was made.
     since: Option<Instant>,
     /// The request that last changed the scene.
@@ -292,8 +294,14 @@ impl GpuViewport {
     }
 
     /// Makes `scene` (hidden brushes left out), seen through `camera` at `width` × `height`,
-    /// the newest request when anything changed.
-    pub fn request(&mut self, scene: Option<Arc<Scene>>, camera: Camera, width: u32, height: u32) {
+    /// the newest request when anything changed; `hull_overlay` asks for the hull's wireframe.
+    pub fn request(
+        &mut self,
+        scene: Option<Arc<Scene>>,
+        camera: Camera,
+        (width, height): (u32, u32),
+        hull_overlay: bool,
+    ) {
         let ctx = &self.shared.ctx;
         let dragging = ctx.input(|i| i.pointer.any_down()) || ctx.dragged_id().is_some();
         let scene_changed = self.sent.as_ref().is_none_or(|(s, ..)| *s != scene);
@@ -304,6 +312,10 @@ impl GpuViewport {
                 .is_some_and(|(_, c, w, h)| (*c, *w, *h) != (camera, width, height));
         let mut wanted = lock(&self.shared.wanted);
         wanted.dragging = dragging;
+        if wanted.hull_overlay != hull_overlay {
+            wanted.hull_overlay = hull_overlay;
+            ctx.request_repaint();
+        }
         if !changed {
             return;
         }
@@ -441,6 +453,8 @@ pub struct GpuViewportResources {
     /// The request and scene generation last recorded, its downscale, and whether its hull
     /// was kept by reuse.
     recorded: Option<((u64, u64), u32, bool)>,
+    /// The wireframe of the hull last shown by the hull overlay.
+    wires: WireCache,
     /// Whether the renderer holds a frame to paint.
     has_frame: bool,
     frames: u32,
@@ -455,6 +469,7 @@ impl GpuViewportResources {
             hulls: HullStages::new(CurveOptions::default()),
             hull_resolution: None,
             recorded: None,
+            wires: WireCache::default(),
             has_frame: false,
             frames: 0,
         }
@@ -502,6 +517,43 @@ impl GpuViewportResources {
         }
     }
 
+    /// Hands the shown frame the wireframe of the hull for `wanted`'s view while the hull overlay
+    /// is on: the deformed hull of the curved methods (deformed here on the CPU for the overlay:
+    /// the renderer deforms its own copy on the GPU), the offset hull for an undeformed scene.
+    /// Hull builds run in the background; until one is there, a repaint is asked for.
+    fn show_hull(&mut self, shared: &Shared, wanted: &Wanted) {
+        let Some((_, method, compiled)) = &self.compiled else {
+            return;
+        };
+        let hull = if !wanted.hull_overlay {
+            Ok(None)
+        } else if *method == Method::Undeformed {
+            self.hulls.undeformed_curved_in_background(compiled)
+        } else {
+            let view = Viewport {
+                camera: wanted.camera,
+                width: wanted.width,
+                height: wanted.height,
+                method: *method,
+                quality: Quality::FULL,
+            };
+            self.hulls
+                .curved_in_background(compiled, &view)
+                .map(|h| h.map(|(hull, _)| hull))
+        };
+        let wire = match hull {
+            Ok(Some(hull)) => Some(self.wires.wire(&hull)),
+            Ok(None) if wanted.hull_overlay => {
+                shared.ctx.request_repaint_after(Duration::from_millis(20));
+                None
+            }
+            _ => None,
+        };
+        if let Some(shown) = &mut lock(&shared.drawn).shown {
+            shown.overlay.hull = wire;
+        }
+    }
+
     /// Records the next frame the newest request needs, if any.
     fn prepare(&mut self, shared: &Shared, encoder: &mut wgpu::CommandEncoder) {
         if self.renderer.is_none() {
@@ -522,6 +574,7 @@ impl GpuViewportResources {
             return;
         }
         let key = (wanted.request, prepared.generation);
+        self.show_hull(shared, &wanted);
         let sizes = if shared.software {
             levels(wanted.width, wanted.height)
         } else if wanted.dragging {
@@ -567,7 +620,10 @@ impl GpuViewportResources {
                     elapsed: wanted.since.map_or(Duration::ZERO, |t| t.elapsed()),
                     evals_per_pixel: None,
                     method: method.name(),
-                    overlay: FrameOverlay::default(),
+                    overlay: FrameOverlay {
+                        hull: drawn.shown.as_ref().and_then(|s| s.overlay.hull.clone()),
+                        ..FrameOverlay::default()
+                    },
                 });
                 if downscale > 1 {
                     shared.ctx.request_repaint();

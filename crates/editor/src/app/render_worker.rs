@@ -9,7 +9,7 @@
 //! every frame, still sees a new image every preview instead of none. The worker then skips
 //! straight to the newest request waiting.
 
-use super::overlays::{FrameOverlay, HullWire, Overlays, worker_image};
+use super::overlays::{FrameOverlay, Overlays, WireCache, worker_image};
 use sinew_core::camera::Camera;
 use sinew_core::deform::{Deformer, SharedWeights};
 use sinew_core::hull::HullMesh;
@@ -229,27 +229,6 @@ struct LastFull {
     hull: Option<Arc<HullMesh>>,
 }
 
-/// The hull's wireframe, rebuilt only when the hull changed.
-#[derive(Default)]
-struct WireCache {
-    hull: Option<Arc<HullMesh>>,
-    wire: Option<Arc<HullWire>>,
-}
-
-impl WireCache {
-    fn wire(&mut self, hull: &Arc<HullMesh>) -> Arc<HullWire> {
-        match (&self.hull, &self.wire) {
-            (Some(h), Some(w)) if Arc::ptr_eq(h, hull) => w.clone(),
-            _ => {
-                let wire = Arc::new(HullWire::of(hull));
-                self.hull = Some(hull.clone());
-                self.wire = Some(wire.clone());
-                wire
-            }
-        }
-    }
-}
-
 /// The frame of `render` for `job` at `downscale`, coloured for the job's overlays.
 fn frame_of(
     job: &Job,
@@ -295,7 +274,19 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             .as_mut()
             .filter(|l| l.request.same_trace(&job.request))
         {
-            // Only the overlays changed: recolour the kept render.
+            // Only the overlays changed: recolour the kept render (an undeformed scene's hull
+            // is built when the hull overlay is first asked for).
+            if job.request.overlays.hull
+                && last.hull.is_none()
+                && let SceneStages {
+                    current: Some(c),
+                    hulls,
+                    ..
+                } = &mut stages
+            {
+                let view = full_view(&job.request, c.method);
+                last.hull = shown_hull(c, hulls, &view, true, &job.cancel);
+            }
             let frame = frame_of(
                 &job,
                 &last.render,
@@ -358,11 +349,8 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             let control = RenderControl::silent().cancelled_by(&job.cancel);
             let event = match CpuTracer.trace(&c.compiled, hulls, &view, &control) {
                 Ok(result) => {
-                    // The curved methods' hull, from the stages the trace just used (cached).
-                    let hull = (c.method != Method::Undeformed)
-                        .then(|| hulls.curved(&c.compiled, &view).ok())
-                        .flatten()
-                        .map(|(hull, _)| hull);
+                    let wanted = job.request.overlays.hull && downscale == 1;
+                    let hull = shown_hull(c, hulls, &view, wanted, &job.cancel);
                     let elapsed = start.elapsed();
                     let method = c.method.name();
                     let frame = frame_of(
@@ -403,6 +391,40 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             }
         }
     }
+}
+
+/// The full-resolution view of `request` drawn with `method`.
+fn full_view(request: &RenderRequest, method: Method) -> Viewport {
+    Viewport {
+        camera: request.camera,
+        width: request.width,
+        height: request.height,
+        method,
+        quality: Quality::FULL,
+    }
+}
+
+/// The hull the overlays show for `view` of `c`: the curved methods' deformed hull, from the
+/// stages the trace just used (cached); for an undeformed scene, when `wanted` (the hull overlay
+/// is on), the hull curved rays would start from, built here on the worker once per field
+/// (`cancel` stops the build).
+fn shown_hull(
+    c: &Compiled,
+    hulls: &mut HullStages,
+    view: &Viewport,
+    wanted: bool,
+    cancel: &CancelToken,
+) -> Option<Arc<HullMesh>> {
+    if c.method != Method::Undeformed {
+        return hulls.curved(&c.compiled, view).ok().map(|(hull, _)| hull);
+    }
+    wanted
+        .then(|| {
+            hulls
+                .undeformed_curved_cancellable(&c.compiled, &|| cancel.is_cancelled())
+                .ok()
+        })
+        .flatten()
 }
 
 /// The downscales a request is drawn at, coarse first, ending at full resolution.

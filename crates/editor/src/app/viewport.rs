@@ -55,6 +55,8 @@ pub struct ViewportRuntime {
     gpu: Option<GpuViewport>,
     /// The thread that picks in deformed views.
     picker: Picker,
+    /// Whether the CPU worker draws in place of the GPU viewport, for an overlay only it draws.
+    cpu_overlay: bool,
 }
 
 impl ViewportRuntime {
@@ -71,6 +73,7 @@ impl ViewportRuntime {
             size_px: [0, 0],
             bounds: BoundsCache::default(),
             gpu: None,
+            cpu_overlay: false,
         }
     }
 
@@ -84,18 +87,25 @@ impl ViewportRuntime {
         self.gpu.as_ref()
     }
 
+    /// The GPU viewport while it draws: not on the CPU backend, nor while an overlay only the
+    /// CPU worker colours (the heatmap, the termination reasons) is on.
+    fn drawing_gpu(&self) -> Option<&GpuViewport> {
+        self.gpu.as_ref().filter(|_| !self.cpu_overlay)
+    }
+
     /// The backend that draws, for the status bar.
     pub fn backend_text(&self) -> String {
-        self.gpu
-            .as_ref()
-            .map_or_else(super::status_bar::backend_text, |g| {
-                g.backend_text().to_owned()
-            })
+        let cpu = super::status_bar::backend_text;
+        match (&self.gpu, self.cpu_overlay) {
+            (None, _) => cpu(),
+            (Some(g), false) => g.backend_text().to_owned(),
+            (Some(g), true) => format!("{} · overlay image on the {}", g.backend_text(), cpu()),
+        }
     }
 
     /// The image shown now.
     pub fn shown(&self) -> Option<&ShownFrame> {
-        match &self.gpu {
+        match self.drawing_gpu() {
             Some(gpu) => gpu.shown(),
             None => self.shown.as_ref(),
         }
@@ -103,7 +113,7 @@ impl ViewportRuntime {
 
     /// Why the latest request drew nothing, if it failed.
     pub fn error(&self) -> Option<&str> {
-        match &self.gpu {
+        match self.drawing_gpu() {
             Some(gpu) => gpu.error(),
             None => self.error.as_deref(),
         }
@@ -111,7 +121,7 @@ impl ViewportRuntime {
 
     /// Whether the shown image is the full-resolution one of the newest request.
     pub fn is_refined(&self) -> bool {
-        if let Some(gpu) = &self.gpu {
+        if let Some(gpu) = self.drawing_gpu() {
             return gpu.is_refined();
         }
         self.shown
@@ -191,12 +201,15 @@ impl ViewportRuntime {
             return;
         }
         let camera = fit_width(state.camera.camera(), width, height);
-        if let Some(gpu) = &mut self.gpu {
+        let overlays = state.persisted.overlays.for_worker();
+        // The diagnostic images are coloured from per-pixel counts the GPU viewport does not
+        // read back: while one is on, the CPU worker draws.
+        self.cpu_overlay = self.gpu.is_some() && (overlays.heatmap || overlays.termination);
+        if let Some(gpu) = self.gpu.as_mut().filter(|_| !self.cpu_overlay) {
             let drawn = state.drawn_scene(scene).map(Arc::new);
-            gpu.request(drawn, camera, width, height);
+            gpu.request(drawn, camera, (width, height), overlays.hull);
             return;
         }
-        let overlays = state.persisted.overlays.for_worker();
         let unchanged = self.sent.as_ref().is_some_and(|s| {
             s.camera == camera
                 && s.width == width
@@ -229,7 +242,7 @@ impl ViewportRuntime {
 
     /// Blocks until the newest request's full-resolution image arrived or `timeout` passed.
     pub fn wait_for_full(&mut self, timeout: Duration) -> bool {
-        if self.gpu.is_some() {
+        if self.drawing_gpu().is_some() {
             // GPU frames are recorded as the UI renders: waiting here would never see one.
             return self.is_refined();
         }
@@ -326,7 +339,7 @@ pub fn viewport_ui(
 
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 0.0, egui::Color32::from_gray(40));
-    if let Some(gpu) = &runtime.gpu {
+    if let Some(gpu) = runtime.drawing_gpu() {
         gpu.paint(&painter, rect);
     } else if let Some(texture) = &runtime.texture {
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
@@ -345,13 +358,15 @@ pub fn viewport_ui(
         egui::FontId::proportional(13.0),
         egui::Color32::from_gray(230),
     );
+    let mut bounds = std::mem::take(&mut runtime.bounds);
     let input = PaintInput {
         scene,
         state,
         projection: Projection::new(&camera, [w, h], rect),
-        frame: runtime.shown.as_ref().map(|s| (&s.overlay, s.method)),
+        frame: runtime.shown().map(|s| (&s.overlay, s.method)),
     };
-    overlays::paint(ui, rect, &input, &mut runtime.bounds);
+    overlays::paint(ui, rect, &input, &mut bounds);
+    runtime.bounds = bounds;
     if state.persisted.overlays.axes {
         axes_ui(&painter, rect, &state.camera.camera());
     }

@@ -28,11 +28,21 @@ fn twisted_bar() -> Scene {
 
 /// The editor on `scene` with the viewport on `choice`, rendered on kittest's wgpu device.
 fn harness(scene: Scene, choice: ViewportChoice) -> Harness<'static, SinewApp> {
+    harness_with(scene, choice, |_| {})
+}
+
+/// [`harness`] with `adjust` applied to the editor state it starts with.
+fn harness_with(
+    scene: Scene,
+    choice: ViewportChoice,
+    adjust: impl FnOnce(&mut Persisted),
+) -> Harness<'static, SinewApp> {
     let mut persisted = Persisted::default();
     persisted.panels.outliner = false;
     persisted.panels.properties = false;
     // The ground grid is composited by the CPU worker only; off, the two images compare.
     persisted.overlays.grid = false;
+    adjust(&mut persisted);
     let project = Project::new(scene);
     Harness::builder()
         .with_size(SIZE)
@@ -165,4 +175,31 @@ fn parameter_edits_build_no_pipeline_and_a_deformer_edit_no_undeformed_hull() {
         twisted.hull_builds.undeformed, resized.hull_builds.undeformed,
         "a deformer edit builds no undeformed hull"
     );
+}
+
+#[test]
+fn the_gpu_viewport_shows_the_hull_and_hands_the_heatmap_to_the_cpu_worker() {
+    let mut h = harness_with(twisted_bar(), ViewportChoice::Gpu, |p| p.overlays.hull = true);
+    render_until_refined(&mut h);
+    // The wireframe comes from the callback's hull stages (deformed on the CPU for the overlay).
+    let start = Instant::now();
+    while h.state().viewport_shown().and_then(|s| s.overlay.hull.as_ref()).is_none() {
+        assert!(start.elapsed() < Duration::from_secs(60), "no hull wireframe");
+        h.step();
+        h.render().expect("kittest renders on wgpu");
+    }
+    let wire = h.state().viewport_shown().unwrap().overlay.hull.clone().unwrap();
+    assert!(wire.triangles > 100, "{} triangles", wire.triangles);
+    assert_eq!(h.state().viewport_shown().unwrap().evals_per_pixel, None, "drawn on the GPU");
+    // The heatmap is coloured from per-pixel counts only the CPU worker has: it draws then.
+    h.get_by_label("Overlays").click();
+    h.run();
+    h.get_by_label("S-evaluation heatmap").click();
+    h.run();
+    assert!(h.state().state().persisted.overlays.heatmap);
+    assert!(h.state_mut().wait_for_full_render(Duration::from_secs(120)));
+    h.run();
+    let shown = h.state().viewport_shown().unwrap();
+    assert!(shown.evals_per_pixel.is_some(), "the CPU worker drew the heatmap");
+    h.get_by_label_contains("overlay image on the CPU");
 }

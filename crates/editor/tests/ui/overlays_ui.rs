@@ -260,6 +260,28 @@ fn double_click_renames_through_the_loaders_check() {
 }
 
 #[test]
+fn the_hull_overlay_of_an_undeformed_scene_shows_the_hull_curved_rays_would_start_from() {
+    let mut h = default_harness();
+    assert!(h.state_mut().wait_for_full_render(Duration::from_secs(120)));
+    h.run();
+    assert!(h.state().viewport_shown().unwrap().overlay.hull.is_none());
+    // Turned on after the full image: the worker recolours it and builds the hull for it.
+    toggle_overlay(&mut h, "Hull wireframe");
+    let start = std::time::Instant::now();
+    loop {
+        h.state_mut().wait_for_full_render(Duration::from_secs(1));
+        h.run();
+        let shown = h.state().viewport_shown().unwrap();
+        if let Some(wire) = &shown.overlay.hull {
+            assert_eq!(shown.method, "undeformed");
+            assert!(wire.triangles > 1000, "{} triangles", wire.triangles);
+            break;
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no hull wireframe");
+    }
+}
+
+#[test]
 fn snapshot_of_the_hull_wireframe_on_a_deformed_scene() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),

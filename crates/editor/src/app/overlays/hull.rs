@@ -1,15 +1,17 @@
 //! The hull wireframe: the edges of the deformed hull the curved rays start from (nlst), built
-//! on the render worker from its `HullStages` and projected with the viewport camera here.
+//! from the `HullStages` of whatever draws the viewport (the render worker, or the GPU
+//! viewport's callback) and projected with the viewport camera here.
 //!
-//! Undeformed scenes are drawn by plain sphere tracing, which builds no hull, so there is
-//! nothing to show: the viewport says so instead of building an offset hull only for the
-//! overlay.
+//! Undeformed scenes are drawn by plain sphere tracing, which needs no hull; with the overlay
+//! on, the hull that curved rays would start from (the offset hull of the field) is built for
+//! it, and the note says it is unused by the image.
 
 use super::projection::Projection;
 use eframe::egui;
 use glam::Vec3;
 use sinew_core::hull::HullMesh;
 use std::collections::HashSet;
+use std::sync::Arc;
 
 /// Most edges drawn; a larger hull shows every n-th edge (the note says which).
 pub const MAX_EDGES: usize = 40_000;
@@ -42,6 +44,28 @@ impl HullWire {
             edges: all.into_iter().step_by(every).collect(),
             every,
             triangles: hull.triangles.len(),
+        }
+    }
+}
+
+/// The hull's wireframe, rebuilt only when the hull changed.
+#[derive(Debug, Default)]
+pub struct WireCache {
+    hull: Option<Arc<HullMesh>>,
+    wire: Option<Arc<HullWire>>,
+}
+
+impl WireCache {
+    /// The wireframe of `hull`: the kept one when `hull` is the hull it was made from.
+    pub fn wire(&mut self, hull: &Arc<HullMesh>) -> Arc<HullWire> {
+        match (&self.hull, &self.wire) {
+            (Some(h), Some(w)) if Arc::ptr_eq(h, hull) => w.clone(),
+            _ => {
+                let wire = Arc::new(HullWire::of(hull));
+                self.hull = Some(hull.clone());
+                self.wire = Some(wire.clone());
+                wire
+            }
         }
     }
 }

@@ -16,7 +16,7 @@ mod termination;
 
 pub use bounds::BoundsCache;
 pub use cursor::place_cursor;
-pub use hull::HullWire;
+pub use hull::{HullWire, WireCache};
 pub use projection::Projection;
 
 use super::editor_state::EditorState;
@@ -139,7 +139,7 @@ pub fn toggles_ui(ui: &mut egui::Ui, overlays: &mut Overlays) {
         (
             &mut overlays.hull,
             "Hull wireframe",
-            "The deformed hull the curved rays start from (deformed scenes)",
+            "The deformed hull the curved rays start from (in an undeformed scene, the hull they would start from)",
         ),
         (
             &mut overlays.bounds,
@@ -204,16 +204,20 @@ pub fn paint(ui: &mut egui::Ui, rect: egui::Rect, input: &PaintInput<'_>, cache:
                 FrameOverlay {
                     hull: Some(wire), ..
                 },
-                _,
+                method,
             )) => {
                 hull::paint(painter, p, wire);
-                note(painter, rect, &hull::summary(wire));
+                let summary = hull::summary(wire);
+                match method {
+                    "undeformed" => note(
+                        painter,
+                        rect,
+                        &format!("{summary} (unused: an undeformed scene is sphere-traced)"),
+                    ),
+                    _ => note(painter, rect, &summary),
+                }
             }
-            Some((_, "undeformed")) => note(
-                painter,
-                rect,
-                "hull wireframe: none, this scene is undeformed (plain sphere tracing uses no hull)",
-            ),
+            Some((_, "undeformed")) => note(painter, rect, "hull wireframe: building…"),
             _ => {}
         }
     }
