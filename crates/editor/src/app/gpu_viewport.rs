@@ -187,6 +187,11 @@ struct Shared {
     /// The renderer, handed over by the start-up thread (an error if it could not be made).
     started: Mutex<Option<Result<GpuRenderer<'static>, String>>>,
     software: bool,
+    /// Set once the device faulted (lost, out of memory), with what wgpu said: the viewport then
+    /// draws on the CPU worker for the rest of the session.
+    fault: Mutex<Option<String>>,
+    /// Set by a test: the next frame fails as a device loss does.
+    inject_fault: std::sync::atomic::AtomicBool,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -196,6 +201,22 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 impl Shared {
     fn fail(&self, request: u64, message: String) {
         lock(&self.drawn).error = Some((request, message));
+    }
+
+    /// Reports `error` of a frame: a device fault ends the GPU viewport, anything else fails
+    /// the frame of `request`.
+    fn frame_failed(&self, request: u64, error: &GpuError) {
+        if error.is_device_fault() {
+            // wgpu's reason, without the command-line advice the error carries.
+            let why = match error {
+                GpuError::DeviceLost(why) => format!("device lost: {why}"),
+                other => other.to_string(),
+            };
+            lock(&self.fault).get_or_insert(why);
+            self.ctx.request_repaint();
+        } else {
+            self.fail(request, error.to_string());
+        }
     }
 }
 
@@ -228,6 +249,8 @@ impl GpuViewport {
             drawn: Mutex::default(),
             started: Mutex::new(None),
             software: info.device_type == wgpu::DeviceType::Cpu,
+            fault: Mutex::new(None),
+            inject_fault: Default::default(),
         });
         rs.renderer
             .write()
@@ -263,6 +286,20 @@ impl GpuViewport {
     /// The backend and adapter, for the status bar.
     pub fn backend_text(&self) -> &str {
         &self.backend
+    }
+
+    /// What wgpu said when the device faulted (lost, out of memory), if it did: the viewport
+    /// then draws on the CPU.
+    pub fn fault(&self) -> Option<String> {
+        lock(&self.shared.fault).clone()
+    }
+
+    /// Makes the next GPU frame fail as a lost device does (for the fallback's test).
+    pub fn inject_fault(&self) {
+        self.shared
+            .inject_fault
+            .store(true, std::sync::atomic::Ordering::SeqCst);
+        self.shared.ctx.request_repaint();
     }
 
     /// Takes what the callback drew since the last frame.
@@ -566,7 +603,18 @@ impl GpuViewportResources {
                 None => return,
             }
         }
+        if lock(&shared.fault).is_some() {
+            return;
+        }
         let wanted = lock(&shared.wanted).clone();
+        if shared
+            .inject_fault
+            .swap(false, std::sync::atomic::Ordering::SeqCst)
+        {
+            let injected = GpuError::DeviceLost("injected by a test".into());
+            shared.frame_failed(wanted.request, &injected);
+            return;
+        }
         let Some(prepared) = &wanted.scene else {
             return;
         };
@@ -633,7 +681,7 @@ impl GpuViewportResources {
             Ok(None) => shared.ctx.request_repaint_after(Duration::from_millis(5)),
             Err(e) => {
                 self.recorded = Some((key, 1, false));
-                shared.fail(wanted.request, e.to_string());
+                shared.frame_failed(wanted.request, &e);
             }
         }
     }
@@ -668,10 +716,13 @@ impl egui_wgpu::CallbackTrait for ViewportCallback {
         let Some(res) = resources.get::<GpuViewportResources>() else {
             return;
         };
+        if lock(&self.shared.fault).is_some() {
+            return;
+        }
         if let Some(renderer) = res.renderer.as_ref().filter(|_| res.has_frame)
             && let Err(e) = renderer.draw_recorded(pass, res.format)
         {
-            self.shared.fail(u64::MAX, e.to_string());
+            self.shared.frame_failed(u64::MAX, &e);
         }
     }
 }

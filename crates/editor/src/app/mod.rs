@@ -191,6 +191,12 @@ impl SinewApp {
         self.runtime.viewport.wait_for_full(timeout)
     }
 
+    /// Makes the GPU viewport's next frame fail as a lost device does, to test the fallback to
+    /// the CPU worker.
+    pub fn inject_gpu_fault(&self) {
+        self.runtime.viewport.inject_gpu_fault();
+    }
+
     /// Blocks until every click in a deformed view has its pick (applied by the next frame) or
     /// `timeout` passed; whether they all came. For tests, never the UI thread.
     pub fn wait_for_picks(&mut self, timeout: Duration) -> bool {

@@ -49,6 +49,10 @@ pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &Edit
             ui.separator();
             ui.colored_label(ui.visuals().error_fg_color, "the renderer stopped");
         }
+        if let Some(failure) = viewport.gpu_failure() {
+            ui.separator();
+            ui.colored_label(ui.visuals().warn_fg_color, failure);
+        }
         if let Some(error) = viewport.error() {
             ui.separator();
             ui.colored_label(ui.visuals().error_fg_color, error);

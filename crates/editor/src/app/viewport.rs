@@ -57,6 +57,8 @@ pub struct ViewportRuntime {
     picker: Picker,
     /// Whether the CPU worker draws in place of the GPU viewport, for an overlay only it draws.
     cpu_overlay: bool,
+    /// Why the GPU viewport stopped (its device faulted): the CPU worker draws from then on.
+    gpu_failed: Option<String>,
 }
 
 impl ViewportRuntime {
@@ -74,6 +76,7 @@ impl ViewportRuntime {
             bounds: BoundsCache::default(),
             gpu: None,
             cpu_overlay: false,
+            gpu_failed: None,
         }
     }
 
@@ -91,6 +94,18 @@ impl ViewportRuntime {
     /// CPU worker colours (the heatmap, the termination reasons) is on.
     fn drawing_gpu(&self) -> Option<&GpuViewport> {
         self.gpu.as_ref().filter(|_| !self.cpu_overlay)
+    }
+
+    /// Why the GPU viewport stopped and the CPU draws instead, if it did.
+    pub fn gpu_failure(&self) -> Option<&str> {
+        self.gpu_failed.as_deref()
+    }
+
+    /// Makes the GPU viewport's next frame fail as a lost device does (for the fallback's test).
+    pub fn inject_gpu_fault(&self) {
+        if let Some(gpu) = &self.gpu {
+            gpu.inject_fault();
+        }
     }
 
     /// The backend that draws, for the status bar.
@@ -143,6 +158,13 @@ impl ViewportRuntime {
     pub fn poll(&mut self, ctx: &egui::Context) {
         if let Some(gpu) = &mut self.gpu {
             gpu.poll();
+            if let Some(why) = gpu.fault() {
+                // A device fault ends the GPU viewport: the worker draws the next request.
+                self.gpu = None;
+                self.cpu_overlay = false;
+                self.sent = None;
+                self.gpu_failed = Some(format!("the GPU failed ({why}); drawing on the CPU"));
+            }
         }
         while let Some(event) = self.worker.try_recv() {
             self.accept(event);

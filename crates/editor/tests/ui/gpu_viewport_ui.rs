@@ -203,3 +203,25 @@ fn the_gpu_viewport_shows_the_hull_and_hands_the_heatmap_to_the_cpu_worker() {
     assert!(shown.evals_per_pixel.is_some(), "the CPU worker drew the heatmap");
     h.get_by_label_contains("overlay image on the CPU");
 }
+
+#[test]
+fn a_gpu_device_fault_falls_back_to_the_cpu_worker_with_a_message() {
+    let mut h = harness(twisted_bar(), ViewportChoice::Gpu);
+    render_until_refined(&mut h);
+    assert_eq!(h.state().viewport_shown().unwrap().evals_per_pixel, None, "on the GPU");
+    h.state().inject_gpu_fault();
+    // The faulting frame, then the frame whose poll sees the fault and hands over.
+    for _ in 0..3 {
+        h.step();
+        h.render().expect("kittest renders on wgpu");
+    }
+    assert!(
+        h.state_mut().wait_for_full_render(Duration::from_secs(120)),
+        "the CPU worker draws after the fault"
+    );
+    h.run();
+    let shown = h.state().viewport_shown().unwrap();
+    assert!(shown.evals_per_pixel.is_some(), "drawn by the CPU worker");
+    assert_eq!(shown.method, "nlst");
+    h.get_by_label("the GPU failed (device lost: injected by a test); drawing on the CPU");
+}
