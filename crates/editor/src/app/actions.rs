@@ -3,6 +3,7 @@
 use super::SinewApp;
 use super::add_menu::kind_name;
 use super::brush_path::{self, BrushPath};
+use super::editor_state::EditorState;
 use super::files::Purpose;
 use super::orbit::AxisView;
 use super::outliner;
@@ -39,11 +40,12 @@ pub enum Action {
     Add(Shape),
     /// Add a deformer of this kind at the end of the stack and select it.
     AddDeformer(super::deformer_panel::DeformerKind),
-    /// Delete the selected brush.
+    /// Delete the selected brushes.
     Delete,
-    /// Duplicate the selected brush.
+    /// Duplicate the selected brushes.
     Duplicate,
-    /// Hide or show the brush in the viewport.
+    /// Hide or show the brush in the viewport; a selected brush takes the whole selection with
+    /// it (all hidden, or all shown when it was hidden).
     ToggleHidden(BrushPath),
     /// Show every hidden brush again.
     UnhideAll,
@@ -129,28 +131,21 @@ impl SinewApp {
                 state.select(Some(BrushPath::top(scene.brushes.len() - 1)));
             }
             Action::AddDeformer(kind) => super::deformer_panel::add_deformer(scene, state, kind),
-            Action::Delete => {
-                if let Some(path) = state.selection.clone() {
-                    match brush_path::remove(scene, &path) {
-                        Ok(_) => state.after_remove(&path),
-                        Err(e) => state.notice = Some(e.to_string()),
-                    }
-                }
-            }
-            Action::Duplicate => {
-                if let Some(path) = state.selection.clone() {
-                    match brush_path::duplicate(scene, &path) {
-                        Ok(copy) => {
-                            state.after_insert(&copy);
-                            state.select(Some(copy));
-                        }
-                        Err(e) => state.notice = Some(e.to_string()),
-                    }
-                }
-            }
+            Action::Delete => delete_selected(scene, state),
+            Action::Duplicate => duplicate_selected(scene, state),
             Action::ToggleHidden(path) => {
-                if !state.hidden.remove(&path) {
-                    state.hidden.insert(path);
+                let hide = !state.hidden.contains(&path);
+                let targets: Vec<BrushPath> = if state.selected().any(|p| *p == path) {
+                    state.selected().cloned().collect()
+                } else {
+                    vec![path]
+                };
+                for target in targets {
+                    if hide {
+                        state.hidden.insert(target);
+                    } else {
+                        state.hidden.remove(&target);
+                    }
                 }
             }
             Action::UnhideAll => state.hidden.clear(),
@@ -199,6 +194,47 @@ impl SinewApp {
             Err(e) => self.state.notice = Some(format!("could not save: {e}")),
         }
     }
+}
+
+/// Deletes every selected brush (a brush inside a selected group goes with the group) in one
+/// edit, so one undo step; a refused delete (a list left empty) deletes none and says why.
+fn delete_selected(scene: &mut Scene, state: &mut EditorState) {
+    let targets = brush_path::outermost(state.selected());
+    match brush_path::remove_all(scene, &targets) {
+        Ok(removed) => removed.iter().for_each(|p| state.after_remove(p)),
+        Err(e) => state.notice = Some(e.to_string()),
+    }
+}
+
+/// Duplicates every selected brush (a brush inside a selected group is copied with the group)
+/// in one edit; the copies become the selection, the active brush's copy active.
+fn duplicate_selected(scene: &mut Scene, state: &mut EditorState) {
+    let Some(active) = state.selection.clone() else {
+        return;
+    };
+    let targets = brush_path::outermost(state.selected());
+    let inserted = match brush_path::duplicate_all(scene, &targets) {
+        Ok(inserted) => inserted,
+        Err(e) => {
+            state.notice = Some(e.to_string());
+            return;
+        }
+    };
+    // The copies' identities, the active one's (or its group's) first; paths are looked up
+    // once every copy is in, as later insertions move earlier copies.
+    let mut ids: Vec<_> = inserted
+        .iter()
+        .map(|c| (!active.starts_with(&c.original), c.id))
+        .collect();
+    ids.sort_by_key(|(not_active, _)| *not_active);
+    for copy in &inserted {
+        state.after_insert(&copy.at);
+    }
+    let mut copies = ids
+        .iter()
+        .filter_map(|(_, id)| brush_path::path_of_id(scene, *id));
+    state.select(copies.next());
+    state.also_selected.extend(copies);
 }
 
 /// A brush of `shape` at `at`, named after its kind and numbered to be unique in `scene`.

@@ -2,7 +2,7 @@
 //! through groups, and the tree edits the outliner makes through it.
 
 use serde::{Deserialize, Serialize};
-use sinew_core::brush::{Brush, Shape};
+use sinew_core::brush::{Brush, BrushId, Shape};
 use sinew_core::scene::Scene;
 use std::collections::BTreeSet;
 
@@ -132,6 +132,95 @@ pub fn duplicate(scene: &mut Scene, path: &BrushPath) -> Result<BrushPath, TreeE
     Ok(path.sibling(index + 1))
 }
 
+/// The brushes of `paths` that no other of them lies inside: a brush in a selected group moves,
+/// copies and goes with the group. In `paths`' order, without repeats.
+pub fn outermost<'a>(paths: impl IntoIterator<Item = &'a BrushPath>) -> Vec<BrushPath> {
+    let paths: Vec<&BrushPath> = paths.into_iter().collect();
+    let mut out: Vec<BrushPath> = Vec::with_capacity(paths.len());
+    for (i, p) in paths.iter().enumerate() {
+        let covered = paths
+            .iter()
+            .enumerate()
+            .any(|(j, q)| p.starts_with(q) && (p != q || j < i));
+        if !covered {
+            out.push((*p).clone());
+        }
+    }
+    out
+}
+
+/// `paths` from last to first in the tree: removing or inserting after one of them moves no
+/// path that comes later in this order.
+fn last_first(paths: &[BrushPath]) -> Vec<BrushPath> {
+    let mut sorted = paths.to_vec();
+    sorted.sort_unstable_by(|a, b| b.cmp(a));
+    sorted
+}
+
+/// Removes the brushes at `paths` (none inside another: see [`outermost`]) as one edit, last
+/// in the tree first so no removal moves a path still to come; returns the paths in the order
+/// they were removed. A refused removal (a list left empty) leaves `scene` as it was.
+pub fn remove_all(scene: &mut Scene, paths: &[BrushPath]) -> Result<Vec<BrushPath>, TreeError> {
+    let order = last_first(paths);
+    let mut trial = scene.clone();
+    for path in &order {
+        remove(&mut trial, path)?;
+    }
+    *scene = trial;
+    Ok(order)
+}
+
+/// One copy [`duplicate_all`] made.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Copied {
+    /// The original's path before the edit.
+    pub original: BrushPath,
+    /// The copy's path when it was inserted (later insertions can move it further).
+    pub at: BrushPath,
+    /// The copy's identity, to find it once every copy is in.
+    pub id: BrushId,
+}
+
+/// Duplicates the brushes at `paths` (none inside another) as one edit, each copy right after
+/// its original, last in the tree first; returns the copies in the order they were inserted.
+/// A refused copy leaves `scene` as it was.
+pub fn duplicate_all(scene: &mut Scene, paths: &[BrushPath]) -> Result<Vec<Copied>, TreeError> {
+    let mut trial = scene.clone();
+    let mut out = Vec::with_capacity(paths.len());
+    for original in last_first(paths) {
+        let at = duplicate(&mut trial, &original)?;
+        let id = brush(&trial, &at)
+            .ok_or_else(|| TreeError::Missing(at.field_path()))?
+            .id;
+        out.push(Copied { original, at, id });
+    }
+    *scene = trial;
+    Ok(out)
+}
+
+/// Every brush path of `scene`, parents before their children.
+pub fn all_paths(scene: &Scene) -> Vec<BrushPath> {
+    fn walk(list: &[Brush], parent: Option<&BrushPath>, out: &mut Vec<BrushPath>) {
+        for (i, b) in list.iter().enumerate() {
+            let path = parent.map_or_else(|| BrushPath::top(i), |p| p.child(i));
+            out.push(path.clone());
+            if let Shape::Group { brushes } = &b.shape {
+                walk(brushes, Some(&path), out);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(&scene.brushes, None, &mut out);
+    out
+}
+
+/// The path of the brush with identity `id`, if `scene` has it.
+pub fn path_of_id(scene: &Scene, id: BrushId) -> Option<BrushPath> {
+    all_paths(scene)
+        .into_iter()
+        .find(|p| brush(scene, p).is_some_and(|b| b.id == id))
+}
+
 /// The scene without the brushes at `hidden` (and without groups left empty by that); `None`
 /// when nothing is left to draw.
 pub fn visible_scene(scene: &Scene, hidden: &BTreeSet<BrushPath>) -> Option<Scene> {
@@ -222,6 +311,63 @@ mod tests {
             remove(&mut scene, &BrushPath::top(0)),
             Err(TreeError::LastBrush("brushes[0]".into()))
         );
+    }
+
+    #[test]
+    fn several_brushes_are_removed_and_copied_in_one_edit_last_first() {
+        let start = Scene::default_scene();
+        let group = claws();
+        let picked = [
+            BrushPath::top(1),
+            group.child(1),
+            group.clone(),
+            BrushPath::top(0),
+        ];
+        let outer = outermost(&picked);
+        assert_eq!(outer, [BrushPath::top(1), group.clone(), BrushPath::top(0)]);
+        let names: Vec<String> = outer
+            .iter()
+            .map(|p| brush(&start, p).unwrap().name.clone())
+            .collect();
+
+        let mut scene = start.clone();
+        let removed = remove_all(&mut scene, &outer).unwrap();
+        assert_eq!(
+            removed,
+            [group.clone(), BrushPath::top(1), BrushPath::top(0)]
+        );
+        assert_eq!(scene.brushes.len(), start.brushes.len() - 3);
+        assert!(scene.brushes.iter().all(|b| !names.contains(&b.name)));
+        let kept: Vec<&Brush> = start
+            .brushes
+            .iter()
+            .filter(|b| !names.contains(&b.name))
+            .collect();
+        assert_eq!(scene.brushes.iter().collect::<Vec<_>>(), kept);
+
+        let mut scene = start.clone();
+        let copied = duplicate_all(&mut scene, &outer).unwrap();
+        assert_eq!(scene.brushes.len(), start.brushes.len() + 3);
+        for (c, name) in copied.iter().zip([&names[1], &names[0], &names[2]]) {
+            let copy = brush(&scene, &path_of_id(&scene, c.id).unwrap()).unwrap();
+            assert_eq!(copy.name, format!("{name} copy"));
+        }
+        // Each copy sits right after its original.
+        let body = scene
+            .brushes
+            .iter()
+            .position(|b| b.name == names[2])
+            .unwrap();
+        assert_eq!(scene.brushes[body + 1].name, format!("{} copy", names[2]));
+
+        // Emptying the scene is refused, and changes nothing.
+        let mut scene = start.clone();
+        let every: Vec<_> = (0..scene.brushes.len()).map(BrushPath::top).collect();
+        assert!(matches!(
+            remove_all(&mut scene, &every),
+            Err(TreeError::LastBrush(_))
+        ));
+        assert_eq!(scene, start);
     }
 
     #[test]

@@ -1,5 +1,6 @@
-//! Mirror editing: while it is on, an edit of the selected brush is also made, mirrored, to its
-//! partner across a world plane (x = 0 for the X mirror).
+//! Mirror editing: while it is on, an edit of a selected brush is also made, mirrored, to its
+//! partner across a world plane (x = 0 for the X mirror); with several brushes selected, to
+//! each one's partner (once, and not to a partner that is itself selected).
 //!
 //! The partner is the brush named as the mirror of this one, the way Blender pairs names
 //! (`arm.L`/`arm.R`, `arm_l`/`arm_r`, `L_arm`/`R_arm`, `left arm`/`right arm`, `Left`/`Right`);
@@ -11,7 +12,7 @@
 //! exact pair stays exact); any other changed field is copied over, mirrored. Names are not.
 //! Brushes inside groups are mirrored in their group's frame.
 
-use super::brush_path::{BrushPath, brush, brush_mut};
+use super::brush_path::{BrushPath, all_paths, brush, brush_mut, outermost, path_of_id};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use sinew_core::brush::{Brush, Shape, Transform};
@@ -170,22 +171,6 @@ pub fn flip_name(name: &str) -> Option<String> {
         .map(|(at, len, to)| format!("{}{to}{}", &name[..at], &name[at + len..]))
 }
 
-/// Every brush path of `scene`, parents before their children.
-fn all_paths(scene: &Scene) -> Vec<BrushPath> {
-    fn walk(list: &[Brush], parent: Option<&BrushPath>, out: &mut Vec<BrushPath>) {
-        for (i, b) in list.iter().enumerate() {
-            let path = parent.map_or_else(|| BrushPath::top(i), |p| p.child(i));
-            out.push(path.clone());
-            if let Shape::Group { brushes } = &b.shape {
-                walk(brushes, Some(&path), out);
-            }
-        }
-    }
-    let mut out = Vec::new();
-    walk(&scene.brushes, None, &mut out);
-    out
-}
-
 /// The parameters of a shape, in a fixed order, for comparing shapes within a tolerance.
 fn parameters(shape: &Shape) -> Vec<f32> {
     match *shape {
@@ -296,7 +281,7 @@ pub fn follow_edit(before: &Brush, now: &Brush, partner: &Brush, axis: MirrorAxi
     out
 }
 
-/// The selected brush and its partner as they were before the edit in progress.
+/// A selected brush and its partner as they were before the edit in progress.
 #[derive(Debug, Clone)]
 struct Baseline {
     brush: Brush,
@@ -305,57 +290,67 @@ struct Baseline {
     wrote: bool,
 }
 
-/// Keeps the selected brush's partner following its edits.
+/// Keeps the selected brushes' partners following their edits.
 #[derive(Debug, Clone, Default)]
 pub struct MirrorFollow {
-    baseline: Option<Baseline>,
+    baselines: Vec<Baseline>,
 }
 
 /// The path of the brush with the identity of `b`.
 fn find(scene: &Scene, b: &Brush) -> Option<BrushPath> {
-    all_paths(scene)
-        .into_iter()
-        .find(|p| brush(scene, p).is_some_and(|x| x.id == b.id))
+    path_of_id(scene, b.id)
 }
 
 impl MirrorFollow {
-    /// Makes the partner follow whatever changed the selected brush since [`Self::rebase`].
+    /// Makes each partner follow whatever changed its selected brush since [`Self::rebase`].
     pub fn apply(&mut self, scene: &mut Scene, axis: Option<MirrorAxis>) {
-        let (Some(axis), Some(base)) = (axis, self.baseline.as_mut()) else {
-            return;
-        };
-        let Some(now) = find(scene, &base.brush).and_then(|p| brush(scene, &p).cloned()) else {
-            return;
-        };
-        if now == base.brush && !base.wrote {
-            return;
-        }
-        let Some(partner) = find(scene, &base.partner) else {
-            return;
-        };
-        let followed = follow_edit(&base.brush, &now, &base.partner, axis);
-        if let Some(b) = brush_mut(scene, &partner) {
-            *b = followed;
-            base.wrote = true;
+        let Some(axis) = axis else { return };
+        for base in &mut self.baselines {
+            let Some(now) = find(scene, &base.brush).and_then(|p| brush(scene, &p).cloned()) else {
+                continue;
+            };
+            if now == base.brush && !base.wrote {
+                continue;
+            }
+            let Some(partner) = find(scene, &base.partner) else {
+                continue;
+            };
+            let followed = follow_edit(&base.brush, &now, &base.partner, axis);
+            if let Some(b) = brush_mut(scene, &partner) {
+                *b = followed;
+                base.wrote = true;
+            }
         }
     }
 
-    /// Takes the selected brush and its partner as they are now as the state edits start from
-    /// (between edits: no pointer held, no transform in progress).
-    pub fn rebase(
-        &mut self,
-        scene: &Scene,
-        selection: Option<&BrushPath>,
-        axis: Option<MirrorAxis>,
-    ) {
-        self.baseline = axis.zip(selection).and_then(|(axis, path)| {
-            let other = partner(scene, path, axis)?;
-            Some(Baseline {
-                brush: brush(scene, path)?.clone(),
-                partner: brush(scene, &other)?.clone(),
+    /// Takes the selected brushes (`selected`, the active one first) and their partners as they
+    /// are now as the state edits start from (between edits: no pointer held, no transform in
+    /// progress). A partner that is selected too, lies inside or holds a selected brush, or is
+    /// another selected brush's partner already is left out: the edit reaches it once, or not
+    /// at all.
+    pub fn rebase(&mut self, scene: &Scene, selected: &[BrushPath], axis: Option<MirrorAxis>) {
+        self.baselines.clear();
+        let Some(axis) = axis else { return };
+        let moved = outermost(selected);
+        let mut taken: Vec<BrushPath> = Vec::new();
+        for path in &moved {
+            let Some(other) = partner(scene, path, axis) else {
+                continue;
+            };
+            let clashes = |p: &BrushPath| other.starts_with(p) || p.starts_with(&other);
+            if moved.iter().any(clashes) || taken.contains(&other) {
+                continue;
+            }
+            let (Some(b), Some(p)) = (brush(scene, path), brush(scene, &other)) else {
+                continue;
+            };
+            self.baselines.push(Baseline {
+                brush: b.clone(),
+                partner: p.clone(),
                 wrote: false,
-            })
-        });
+            });
+            taken.push(other);
+        }
     }
 }
 

@@ -196,7 +196,10 @@ fn row_ui(
     let mut visible = shown;
     ui.checkbox(&mut visible, "")
         .accessible_name(format!("{name} visible"))
-        .on_hover_text("Show in the viewport (H hides the selected brush)");
+        .on_hover_text(
+            "Show in the viewport; on a selected brush, the whole selection (H hides the \
+             selected brushes)",
+        );
     if visible != shown {
         actions.push(Action::ToggleHidden(path.clone()));
     }

@@ -373,3 +373,71 @@ fn a_click_in_a_deformed_view_selects_along_the_curved_ray() {
         "a click on the sky deselects"
     );
 }
+
+/// Shift+clicks the outliner row `name`: adds it to the selection as the active brush.
+fn shift_click_row(h: &mut egui_kittest::Harness<'_, sinew_editor::app::SinewApp>, name: &str) {
+    let at = h.get_by_role_and_label(Role::Button, name).rect().center();
+    common::click_with(h, at, PointerButton::Primary, Modifiers::SHIFT);
+}
+
+#[test]
+fn delete_duplicate_and_hide_act_on_every_selected_brush_in_one_step() {
+    let mut h = default_harness();
+    let start = scene(&h);
+    let index = |s: &Scene, name: &str| s.brushes.iter().position(|b| b.name == name);
+    let (head, body) = (
+        index(&start, "head").unwrap(),
+        index(&start, "body").unwrap(),
+    );
+    h.get_by_role_and_label(Role::Button, "head").click();
+    h.run();
+    shift_click_row(&mut h, "body");
+    let steps = h.state().history().undo_len();
+
+    // H hides both, H again shows both; neither is a project change.
+    h.key_press(Key::H);
+    h.run();
+    let both = [BrushPath::top(head), BrushPath::top(body)];
+    assert_eq!(h.state().state().hidden, both.clone().into());
+    h.key_press(Key::H);
+    h.run();
+    assert!(h.state().state().hidden.is_empty());
+
+    // Shift+D copies both, each after its original, in one step; the copies are selected, the
+    // active brush's copy active.
+    h.key_press_modifiers(Modifiers::SHIFT, Key::D);
+    h.run();
+    let copied = scene(&h);
+    assert_eq!(copied.brushes.len(), start.brushes.len() + 2);
+    let body_copy = index(&copied, "body copy").unwrap();
+    let head_copy = index(&copied, "head copy").unwrap();
+    assert_eq!(body_copy, index(&copied, "body").unwrap() + 1);
+    assert_eq!(head_copy, index(&copied, "head").unwrap() + 1);
+    assert_eq!(copied.brushes[body_copy].shape, start.brushes[body].shape);
+    let state = h.state().state();
+    assert_eq!(state.selection, Some(BrushPath::top(body_copy)));
+    assert_eq!(state.also_selected, [BrushPath::top(head_copy)].into());
+    assert_eq!(h.state().history().undo_len(), steps + 1);
+
+    // X deletes both copies in one step: the start again.
+    h.key_press(Key::X);
+    h.run();
+    assert_eq!(scene(&h), start);
+    assert_eq!(h.state().state().selected().count(), 0);
+    assert_eq!(h.state().history().undo_len(), steps + 2);
+
+    // Delete with the two originals selected removes both in one step; one undo brings both
+    // back exactly.
+    h.get_by_role_and_label(Role::Button, "body").click();
+    h.run();
+    shift_click_row(&mut h, "head");
+    h.key_press(Key::Delete);
+    h.run();
+    let deleted = scene(&h);
+    assert_eq!(deleted.brushes.len(), start.brushes.len() - 2);
+    assert!(index(&deleted, "head").is_none() && index(&deleted, "body").is_none());
+    assert_eq!(h.state().history().undo_len(), steps + 3, "one step");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(scene(&h), start, "one undo restores the exact project");
+}

@@ -296,3 +296,154 @@ fn snapshot_of_a_mirrored_edit() {
     assert_eq!(edited.brushes[right].transform.scale, 2.0);
     snapshot(&mut h, "mirrored_edit");
 }
+
+/// Shift+clicks the top-level brush `name` in the outliner: adds it to the selection, active.
+fn shift_select(h: &mut Harness<'_, SinewApp>, name: &str) -> usize {
+    let at = h.get_by_role_and_label(Role::Button, name).rect().center();
+    common::click_with(h, at, PointerButton::Primary, Modifiers::SHIFT);
+    index_of(&scene(h), name)
+}
+
+#[test]
+fn g_x_moves_every_selected_brush_exactly_in_one_step_and_escape_restores_them() {
+    let mut h = harness(Project::new(two_arms()));
+    let body = select(&mut h, "body");
+    let arm = shift_select(&mut h, "arm.L");
+    assert_eq!(h.state().state().selected().count(), 2);
+    hover_viewport(&mut h);
+    let before = scene(&h);
+    let steps = h.state().history().undo_len();
+    keys(
+        &mut h,
+        &[
+            Key::G,
+            Key::X,
+            Key::Num0,
+            Key::Period,
+            Key::Num5,
+            Key::Enter,
+        ],
+    );
+    let after = scene(&h);
+    for i in [body, arm] {
+        let (t0, t1) = (before.brushes[i].transform, after.brushes[i].transform);
+        assert_eq!(t1.translation, t0.translation + Vec3::new(0.5, 0.0, 0.0));
+        assert_eq!(t1.translation.x, t0.translation.x + 0.5f32);
+        assert_eq!((t1.rotation, t1.scale), (t0.rotation, t0.scale));
+    }
+    assert_eq!(after.brushes[2], before.brushes[2], "arm.R is not selected");
+    assert_eq!(h.state().history().undo_len(), steps + 1, "one step");
+
+    // A turn about their median point moves both origins; Escape puts both back exactly.
+    keys(&mut h, &[Key::R, Key::Z, Key::Num9, Key::Num0]);
+    let turning = scene(&h);
+    for i in [body, arm] {
+        assert_ne!(
+            turning.brushes[i].transform.translation, after.brushes[i].transform.translation,
+            "turned about the pivot, not in place"
+        );
+    }
+    keys(&mut h, &[Key::Escape]);
+    assert_eq!(scene(&h), after);
+    assert_eq!(h.state().history().undo_len(), steps + 1);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(scene(&h), before);
+}
+
+#[test]
+fn dragging_the_move_gizmo_with_two_selected_moves_both_along_x() {
+    let mut h = harness(Project::new(two_arms()));
+    let body = select(&mut h, "body");
+    let arm = shift_select(&mut h, "arm.R");
+    h.get_by_label("Move").click();
+    h.run();
+    keys(&mut h, &[Key::Num1]);
+    let before = scene(&h);
+    let steps = h.state().history().undo_len();
+    // The gizmo sits on the median point of the two origins; the front view draws its X arrow
+    // flat on screen.
+    let pivot = (before.brushes[body].transform.translation
+        + before.brushes[arm].transform.translation)
+        / 2.0;
+    let (_, view) = h.state().sculpt().view().unwrap();
+    let centre = view.project(pivot).unwrap();
+    let grab = Pos2::new(centre.x + 60.0, centre.y);
+    pointer(&mut h, grab, None);
+    pointer(&mut h, grab, Some(true));
+    for i in 1..=4 {
+        pointer(&mut h, grab + egui::vec2(10.0 * i as f32, 3.0), None);
+    }
+    // It ends on the arrow's line: the X axis lies parallel to the image, so the point of it
+    // under the pointer is 40 points' worth of world units along.
+    pointer(&mut h, grab + egui::vec2(40.0, 0.0), None);
+    pointer(&mut h, grab + egui::vec2(40.0, 0.0), Some(false));
+
+    let after = scene(&h);
+    let predicted = 40.0 * view.world_per_point(pivot);
+    let step =
+        |i: usize| after.brushes[i].transform.translation - before.brushes[i].transform.translation;
+    // Tolerance: f32 rounding of the ray-axis solution, 1e-4 units.
+    assert!(
+        (step(body).x - predicted).abs() < 1e-4,
+        "{} vs {predicted}",
+        step(body)
+    );
+    assert_eq!(step(body), step(arm), "both by the same amount");
+    assert_eq!((step(body).y, step(body).z), (0.0, 0.0));
+    assert_eq!(after.brushes[1], before.brushes[1], "arm.L is not selected");
+    assert_eq!(
+        h.state().history().undo_len(),
+        steps + 1,
+        "one drag, one step"
+    );
+}
+
+#[test]
+fn mirror_follows_each_selected_brush_once_and_skips_selected_partners() {
+    let mut h = harness(Project::new(two_arms()));
+    select(&mut h, "body");
+    let left = shift_select(&mut h, "arm.L");
+    let (body, right) = (0, 2);
+    h.get_by_label("X").click();
+    h.run();
+    hover_viewport(&mut h);
+    let before = scene(&h);
+    let x = |s: &Scene, i: usize| s.brushes[i].transform.translation.x;
+    keys(
+        &mut h,
+        &[
+            Key::G,
+            Key::X,
+            Key::Num0,
+            Key::Period,
+            Key::Num3,
+            Key::Enter,
+        ],
+    );
+    let after = scene(&h);
+    assert_eq!(x(&after, body), x(&before, body) + 0.3f32);
+    assert_eq!(x(&after, left), x(&before, left) + 0.3f32);
+    assert_eq!(x(&after, right), -x(&after, left), "arm.R follows arm.L");
+
+    // With both arms selected each moves by the typed amount once: the mirror does not also
+    // move either as the other's partner.
+    select(&mut h, "arm.L");
+    shift_select(&mut h, "arm.R");
+    hover_viewport(&mut h);
+    keys(
+        &mut h,
+        &[
+            Key::G,
+            Key::X,
+            Key::Num0,
+            Key::Period,
+            Key::Num3,
+            Key::Enter,
+        ],
+    );
+    let last = scene(&h);
+    assert_eq!(x(&last, left), x(&after, left) + 0.3f32);
+    assert_eq!(x(&last, right), x(&after, right) + 0.3f32);
+    assert_eq!(last.brushes[body], after.brushes[body]);
+}

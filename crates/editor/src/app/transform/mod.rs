@@ -1,6 +1,7 @@
-//! Moving, turning and scaling the selected brush in the viewport: the gizmo (picked from a
+//! Moving, turning and scaling the selected brushes in the viewport: the gizmo (picked from a
 //! small toolbar in the viewport's bottom-right corner, with the world's or the brush's own axes), Blender's
-//! keyboard transforms (G, R, S), and mirror editing (the toolbar's Mirror X/Y/Z).
+//! keyboard transforms (G, R, S), and mirror editing (the toolbar's Mirror X/Y/Z). Several
+//! selected brushes move together about their median point (`session::Session`).
 //!
 //! The editor calls [`Sculpt`] at four points of each frame: [`Sculpt::keys`] before the panels
 //! (a keyboard transform takes the keys before the shortcuts see them), [`Sculpt::viewport_ui`]
@@ -16,6 +17,7 @@ mod session;
 
 pub use session::{Kind, MOVE_STEP, ROTATE_STEP, SCALE_STEP};
 
+use super::brush_path::BrushPath;
 use super::editor_state::EditorState;
 use super::mirror::{MirrorAxis, MirrorFollow};
 use super::viewport::fit_width;
@@ -125,9 +127,10 @@ impl Sculpt {
 
     fn start_modal(&mut self, ctx: &egui::Context, scene: &Scene, state: &mut EditorState) {
         let Some((rect, _)) = self.view else { return };
-        let Some(path) = state.selection.clone() else {
+        let selected: Vec<BrushPath> = state.selected().cloned().collect();
+        if selected.is_empty() {
             return;
-        };
+        }
         let pointer = ctx.pointer_hover_pos().filter(|p| rect.contains(*p));
         if self.drag.is_some() || ctx.egui_wants_keyboard_input() {
             return;
@@ -153,13 +156,13 @@ impl Sculpt {
             found
         });
         let Some(kind) = kind else { return };
-        if let Some(session) = Session::begin(scene, &path, Vec2::new(pointer.x, pointer.y)) {
+        if let Some(session) = Session::begin(scene, &selected, Vec2::new(pointer.x, pointer.y)) {
             self.modal = Some(Modal::new(kind, session, scene));
             self.saved_notice = Some(state.notice.take());
         }
     }
 
-    /// Makes the selected brush's mirror partner follow this frame's edits of it.
+    /// Makes the selected brushes' mirror partners follow this frame's edits of them.
     pub fn mirror_edits(&mut self, scene: &mut Scene) {
         self.follow.apply(scene, self.mirror);
     }
@@ -167,13 +170,13 @@ impl Sculpt {
     /// Ends the frame: between edits, takes the selection as the state mirror edits start from.
     pub fn end_frame(&mut self, scene: &Scene, state: &EditorState, interacting: bool) {
         if !interacting {
-            self.follow
-                .rebase(scene, state.selection.as_ref(), self.mirror);
+            let selected: Vec<BrushPath> = state.selected().cloned().collect();
+            self.follow.rebase(scene, &selected, self.mirror);
         }
     }
 
     /// Draws the gizmo and the toolbar over the viewport at `rect`, and moves the selected
-    /// brush by a gizmo drag.
+    /// brushes by a gizmo drag.
     pub fn viewport_ui(
         &mut self,
         ui: &mut egui::Ui,
@@ -214,11 +217,12 @@ impl Sculpt {
         scene: &mut Scene,
         state: &EditorState,
     ) {
-        let (Some(kind), Some(path)) = (self.tool.kind(), state.selection.as_ref()) else {
+        let selected: Vec<BrushPath> = state.selected().cloned().collect();
+        let (Some(kind), false) = (self.tool.kind(), selected.is_empty()) else {
             self.drag = None;
             return;
         };
-        let Some(session) = Session::begin(scene, path, Vec2::ZERO) else {
+        let Some(session) = Session::begin(scene, &selected, Vec2::ZERO) else {
             return;
         };
         // During a drag the gizmo stays where the drag began, as Blender's does.
@@ -251,7 +255,7 @@ impl Sculpt {
                     Some(Drag {
                         handle,
                         kind,
-                        session: Session::begin(scene, path, start)?,
+                        session: Session::begin(scene, &selected, start)?,
                     })
                 });
             }
@@ -264,11 +268,11 @@ impl Sculpt {
                     Handle::Free => None,
                 };
                 let at = Vec2::new(p.x, p.y);
-                if let Some((t, _)) = drag
+                if let Some((change, _)) = drag
                     .session
                     .follow(drag.kind, constraint, &view, at, snapping)
                 {
-                    drag.session.apply(scene, t);
+                    drag.session.apply(scene, change);
                 }
             }
         }

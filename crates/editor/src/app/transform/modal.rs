@@ -1,11 +1,11 @@
-//! Blender's keyboard transforms: G, R or S starts a move, turn or scale of the selected brush
+//! Blender's keyboard transforms: G, R or S starts a move, turn or scale of the selected brushes
 //! that follows the pointer; X, Y or Z holds it to a world axis (again: the brush's own axis,
 //! a third time: free); typed digits, minus and a decimal point (Backspace to take back) give
 //! the exact amount; Enter or a left click confirms, Escape or a right click puts the project
 //! back exactly as it was. Ctrl snaps. While it runs it takes every key.
 
 use super::math::View;
-use super::session::{Constraint, Kind, Session};
+use super::session::{Change, Constraint, Kind, Session};
 use eframe::egui::{self, Event, Key, PointerButton};
 use glam::Vec2;
 use sinew_core::scene::Scene;
@@ -73,7 +73,7 @@ fn digit(key: Key) -> Option<char> {
 }
 
 impl Modal {
-    /// A transform of `kind` of `session`'s brush in `scene`.
+    /// A transform of `kind` of `session`'s brushes in `scene`.
     pub fn new(kind: Kind, session: Session, scene: &Scene) -> Self {
         Self {
             kind,
@@ -161,7 +161,7 @@ impl Modal {
             *scene = self.start_scene.clone();
             return outcome;
         }
-        let transform = match parse_typed(&self.typed) {
+        let change = match parse_typed(&self.typed) {
             Some(amount) => Some(self.session.typed(self.kind, self.constraint, view, amount)),
             None => pointer.and_then(|p| {
                 let (t, shown) = self.session.follow(
@@ -175,9 +175,8 @@ impl Modal {
                 Some(t)
             }),
         };
-        // Without an amount yet (an axis pointing at the eye), the brush stays where it began.
-        self.session
-            .apply(scene, transform.unwrap_or(self.session.start));
+        // Without an amount yet (an axis pointing at the eye), the brushes stay where they began.
+        self.session.apply(scene, change.unwrap_or(Change::None));
         outcome
     }
 

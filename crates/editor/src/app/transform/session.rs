@@ -1,11 +1,13 @@
-//! One transform in progress, by the gizmo or the keyboard: the brush it acts on, where it
-//! started, and how a pointer position turns into a move, a turn or a scale of it.
+//! One transform in progress, by the gizmo or the keyboard: the selected brushes it acts on,
+//! where they started, the pivot they turn and scale about, and how a pointer position turns
+//! into a move, a turn or a scale of them. Brushes inside groups are moved in their group's
+//! frame, so a move by a world vector moves them by that vector in the world.
 
 use super::math::{
     ParentFrame, View, closest_on_axis, moved, ray_plane, rotated, scaled, screen_angle, snap,
     world_pose,
 };
-use crate::app::brush_path::{BrushPath, brush, brush_mut};
+use crate::app::brush_path::{BrushPath, brush, brush_mut, outermost};
 use glam::{Mat3, Vec2, Vec3};
 use sinew_core::brush::{BrushId, Shape, Transform};
 use sinew_core::scene::Scene;
@@ -22,11 +24,11 @@ const MIN_FACTOR: f32 = 1e-3;
 /// What a transform does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
-    /// Moves the brush.
+    /// Moves the brushes.
     Move,
-    /// Turns the brush about its origin.
+    /// Turns the brushes about the pivot (one brush: about its origin).
     Rotate,
-    /// Scales the brush (uniformly: brushes have one scale) about its origin.
+    /// Scales the brushes (uniformly: brushes have one scale) about the pivot.
     Scale,
 }
 
@@ -68,6 +70,11 @@ pub const GLOBAL_X: Constraint = Constraint {
     local: false,
 };
 
+/// The axis a turn held to `constraint` is about: the view's axis when there is none.
+fn about(constraint: Option<Constraint>, view: &View) -> About {
+    constraint.map_or(About::World(-view.forward()), About::Held)
+}
+
 /// The parent frame of the brush at `path`: `None` for a top-level brush.
 fn parent_frame(scene: &Scene, path: &BrushPath) -> Option<ParentFrame> {
     let (_, parents) = path.indices().split_last()?;
@@ -84,29 +91,21 @@ fn parent_frame(scene: &Scene, path: &BrushPath) -> Option<ParentFrame> {
     Some(frame)
 }
 
-/// A transform of one brush from the state it had when it began.
+/// One brush a session moves, as it was when the session began.
 #[derive(Debug, Clone)]
-pub struct Session {
-    /// The brush.
-    pub path: BrushPath,
+struct Item {
+    path: BrushPath,
     id: BrushId,
-    /// Its transform when the session began.
-    pub start: Transform,
+    start: Transform,
     parent: Option<ParentFrame>,
     /// Its origin in the world.
-    pub origin: Vec3,
+    origin: Vec3,
     /// Its rotation in the world.
-    pub rotation: Mat3,
-    /// The pointer when the session began.
-    pub start_pointer: Vec2,
-    last_pointer: Vec2,
-    /// The screen angle turned so far (radians, counter-clockwise), across half turns.
-    turned: f32,
+    rotation: Mat3,
 }
 
-impl Session {
-    /// A session on the brush at `path` with the pointer at `pointer`; `None` without a brush.
-    pub fn begin(scene: &Scene, path: &BrushPath, pointer: Vec2) -> Option<Self> {
+impl Item {
+    fn begin(scene: &Scene, path: &BrushPath) -> Option<Self> {
         let b = brush(scene, path)?;
         let parent = parent_frame(scene, path);
         let (origin, rotation) = world_pose(parent, &b.transform);
@@ -117,13 +116,128 @@ impl Session {
             parent,
             origin,
             rotation,
+        })
+    }
+
+    /// The world direction of `constraint` for this brush: a world axis, or its own.
+    fn axis(&self, constraint: Constraint) -> Vec3 {
+        if constraint.local {
+            self.rotation.col(constraint.axis).normalize()
+        } else {
+            Vec3::AXES[constraint.axis]
+        }
+    }
+
+    /// The start transform with the origin moved by the world vector `delta` (exactly the start
+    /// when `delta` is zero).
+    fn shifted(&self, t: Transform, delta: Vec3) -> Transform {
+        if delta == Vec3::ZERO {
+            t
+        } else {
+            moved(self.parent, &t, delta)
+        }
+    }
+
+    /// Its transform after `change` about `pivot`.
+    fn changed(&self, change: Change, pivot: Vec3) -> Transform {
+        match change {
+            Change::None => self.start,
+            Change::Along(c, amount) => moved(self.parent, &self.start, self.axis(c) * amount),
+            Change::By(delta) => moved(self.parent, &self.start, delta),
+            Change::Turn(_, 0.0) => self.start,
+            Change::Turn(about, degrees) => {
+                let axis = match about {
+                    About::Held(c) => self.axis(c),
+                    About::World(axis) => axis,
+                };
+                let angle = degrees.to_radians();
+                let turned = rotated(self.parent, &self.start, axis, angle);
+                let turn = Mat3::from_axis_angle(axis.normalize(), angle);
+                let arm = self.origin - pivot;
+                let delta = if arm == Vec3::ZERO {
+                    Vec3::ZERO
+                } else {
+                    turn * arm - arm
+                };
+                self.shifted(turned, delta)
+            }
+            Change::Scale(factor) => {
+                let factor = factor.max(MIN_FACTOR);
+                let delta = (self.origin - pivot) * (factor - 1.0);
+                self.shifted(scaled(&self.start, factor), delta)
+            }
+        }
+    }
+}
+
+/// The axis of a turn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum About {
+    /// A world axis, or each brush's own (local).
+    Held(Constraint),
+    /// This world direction (the view's axis), the same for every brush.
+    World(Vec3),
+}
+
+/// What a transform does to the brushes it moves, from where they began.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Change {
+    /// Nothing (yet): every brush as it began.
+    None,
+    /// Each brush moved by this many world units along the constraint's axis (a local one is
+    /// each brush's own).
+    Along(Constraint, f32),
+    /// Each brush moved by this world vector.
+    By(Vec3),
+    /// Each brush turned by this many degrees, its origin about the pivot.
+    Turn(About, f32),
+    /// Each brush scaled by this factor, its origin from the pivot.
+    Scale(f32),
+}
+
+/// A transform of the selected brushes from the state they had when it began, about a common
+/// pivot: the median point (mean) of their origins in the world, Blender's default.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// The brushes it moves: the selection without brushes inside a selected group.
+    items: Vec<Item>,
+    /// The pivot in the world: where the gizmo sits, what turns and scales are about.
+    pub origin: Vec3,
+    /// The active brush's rotation in the world (the gizmo's local axes).
+    pub rotation: Mat3,
+    /// The pointer when the session began.
+    pub start_pointer: Vec2,
+    last_pointer: Vec2,
+    /// The screen angle turned so far (radians, counter-clockwise), across half turns.
+    turned: f32,
+}
+
+impl Session {
+    /// A session on the brushes at `selected` (the active one first) with the pointer at
+    /// `pointer`; `None` without an active brush.
+    pub fn begin(scene: &Scene, selected: &[BrushPath], pointer: Vec2) -> Option<Self> {
+        let active = selected.first()?;
+        let (_, rotation) = world_pose(
+            parent_frame(scene, active),
+            &brush(scene, active)?.transform,
+        );
+        let items: Vec<Item> = outermost(selected)
+            .iter()
+            .filter_map(|p| Item::begin(scene, p))
+            .collect();
+        let sum = items.iter().fold(Vec3::ZERO, |s, i| s + i.origin);
+        Some(Self {
+            origin: sum / items.len().max(1) as f32,
+            items,
+            rotation,
             start_pointer: pointer,
             last_pointer: pointer,
             turned: 0.0,
         })
     }
 
-    /// The world direction of `constraint`.
+    /// The world direction of `constraint` for the gizmo and the pointer: a world axis, or the
+    /// active brush's own.
     pub fn axis(&self, constraint: Constraint) -> Vec3 {
         if constraint.local {
             self.rotation.col(constraint.axis).normalize()
@@ -132,38 +246,17 @@ impl Session {
         }
     }
 
-    /// Gives the brush `transform`, if it is still the brush the session began on.
-    pub fn apply(&self, scene: &mut Scene, transform: Transform) {
-        if let Some(b) = brush_mut(scene, &self.path).filter(|b| b.id == self.id) {
-            b.transform = transform;
+    /// Gives each brush its transform after `change`, if it is still the brush the session
+    /// began on.
+    pub fn apply(&self, scene: &mut Scene, change: Change) {
+        for item in &self.items {
+            if let Some(b) = brush_mut(scene, &item.path).filter(|b| b.id == item.id) {
+                b.transform = item.changed(change, self.origin);
+            }
         }
     }
 
-    /// The start transform moved by `amount` along `constraint`.
-    pub fn move_along(&self, constraint: Constraint, amount: f32) -> Transform {
-        moved(self.parent, &self.start, self.axis(constraint) * amount)
-    }
-
-    /// The start transform moved by the world vector `delta`.
-    pub fn move_by(&self, delta: Vec3) -> Transform {
-        moved(self.parent, &self.start, delta)
-    }
-
-    /// The start transform turned by `degrees` about the world direction `axis` (no turn gives
-    /// the start exactly, not its Euler angles recomputed).
-    pub fn turn(&self, axis: Vec3, degrees: f32) -> Transform {
-        if degrees == 0.0 {
-            return self.start;
-        }
-        rotated(self.parent, &self.start, axis, degrees.to_radians())
-    }
-
-    /// The start transform scaled by `factor`.
-    pub fn scale(&self, factor: f32) -> Transform {
-        scaled(&self.start, factor.max(MIN_FACTOR))
-    }
-
-    /// How far the pointer moved the brush along `constraint` (world units, snapped with
+    /// How far the pointer moved the pivot along `constraint` (world units, snapped with
     /// `snapping`); `None` while the axis points at the eye.
     pub fn pointer_along(
         &self,
@@ -185,7 +278,7 @@ impl Session {
         })
     }
 
-    /// How far the pointer moved the brush in the view's plane through its origin.
+    /// How far the pointer moved the pivot in the view's plane through it.
     pub fn pointer_free(&self, view: &View, pointer: Vec2, snapping: bool) -> Option<Vec3> {
         let at = |p: Vec2| {
             let (o, d) = view.ray(p);
@@ -200,7 +293,7 @@ impl Session {
     }
 
     /// The turn in degrees the pointer made about `axis` (a world direction) around the
-    /// brush's origin on screen: counter-clockwise on screen is positive about an axis that
+    /// pivot on screen: counter-clockwise on screen is positive about an axis that
     /// points at the eye. Call once per frame: it counts whole turns.
     pub fn pointer_turn(
         &mut self,
@@ -228,8 +321,8 @@ impl Session {
     }
 
     /// What the pointer at `pointer` does in a transform of `kind` held to `constraint` (the
-    /// view's plane for a move, the view's axis for a turn, when there is none): the new
-    /// transform, and the amount as the status bar shows it.
+    /// view's plane for a move, the view's axis for a turn, when there is none): the change,
+    /// and the amount as the status bar shows it.
     pub fn follow(
         &mut self,
         kind: Kind,
@@ -237,25 +330,28 @@ impl Session {
         view: &View,
         pointer: Vec2,
         snapping: bool,
-    ) -> Option<(Transform, String)> {
+    ) -> Option<(Change, String)> {
         match (kind, constraint) {
             (Kind::Move, Some(c)) => {
                 let amount = self.pointer_along(view, c, pointer, snapping)?;
-                Some((self.move_along(c, amount), format!("{amount:.3}")))
+                Some((Change::Along(c, amount), format!("{amount:.3}")))
             }
             (Kind::Move, None) => {
                 let d = self.pointer_free(view, pointer, snapping)?;
                 let text = format!("{:.3}, {:.3}, {:.3}", d.x, d.y, d.z);
-                Some((self.move_by(d), text))
+                Some((Change::By(d), text))
             }
             (Kind::Rotate, c) => {
                 let axis = c.map_or(-view.forward(), |c| self.axis(c));
                 let degrees = self.pointer_turn(view, axis, pointer, snapping)?;
-                Some((self.turn(axis, degrees), format!("{degrees:.1}°")))
+                Some((
+                    Change::Turn(about(c, view), degrees),
+                    format!("{degrees:.1}°"),
+                ))
             }
             (Kind::Scale, _) => {
                 let factor = self.pointer_scale(view, pointer, snapping)?;
-                Some((self.scale(factor), format!("{factor:.3}")))
+                Some((Change::Scale(factor), format!("{factor:.3}")))
             }
         }
     }
@@ -269,18 +365,15 @@ impl Session {
         constraint: Option<Constraint>,
         view: &View,
         amount: f32,
-    ) -> Transform {
+    ) -> Change {
         match kind {
-            Kind::Move => self.move_along(constraint.unwrap_or(GLOBAL_X), amount),
-            Kind::Rotate => {
-                let axis = constraint.map_or(-view.forward(), |c| self.axis(c));
-                self.turn(axis, amount)
-            }
-            Kind::Scale => self.scale(amount),
+            Kind::Move => Change::Along(constraint.unwrap_or(GLOBAL_X), amount),
+            Kind::Rotate => Change::Turn(about(constraint, view), amount),
+            Kind::Scale => Change::Scale(amount),
         }
     }
 
-    /// The scale factor of the pointer's distance from the brush's origin on screen to its
+    /// The scale factor of the pointer's distance from the pivot on screen to its
     /// distance when the session began.
     pub fn pointer_scale(&self, view: &View, pointer: Vec2, snapping: bool) -> Option<f32> {
         let centre = view.project(self.origin)?;
@@ -300,6 +393,7 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sinew_core::brush::Brush;
     use sinew_core::camera::Camera;
 
     fn front() -> View {
@@ -314,8 +408,126 @@ mod tests {
 
     fn session(pointer: Vec2) -> (Scene, Session) {
         let scene = Scene::default_scene();
-        let s = Session::begin(&scene, &BrushPath::top(0), pointer).unwrap();
+        let s = Session::begin(&scene, &[BrushPath::top(0)], pointer).unwrap();
         (scene, s)
+    }
+
+    /// A sphere at (1, 0, 0) and a group turned 90° about y, doubled and lifted by 2, holding
+    /// a sphere at (0.5, 0, 0) of its frame, (0, 2, −1) in the world.
+    fn a_brush_and_a_grouped_one() -> Scene {
+        let sphere = || Brush::new(Shape::Sphere { radius: 0.2 });
+        let mut group = Brush::new(Shape::Group {
+            brushes: vec![sphere().at(Vec3::new(0.5, 0.0, 0.0)), sphere()],
+        });
+        group.transform = Transform {
+            translation: Vec3::new(0.0, 2.0, 0.0),
+            rotation: Vec3::new(0.0, 90.0, 0.0),
+            scale: 2.0,
+        };
+        let mut scene = Scene::default_scene();
+        scene.brushes = vec![sphere().at(Vec3::X), group];
+        scene
+    }
+
+    fn world_origin(scene: &Scene, path: &BrushPath) -> Vec3 {
+        world_pose(
+            parent_frame(scene, path),
+            &brush(scene, path).unwrap().transform,
+        )
+        .0
+    }
+
+    fn near(a: Vec3, b: Vec3) -> bool {
+        (a - b).length() < 1e-5
+    }
+
+    #[test]
+    fn several_brushes_move_turn_and_scale_about_their_median_point_in_the_world() {
+        let scene = a_brush_and_a_grouped_one();
+        let (top, inner) = (BrushPath::top(0), BrushPath::top(1).child(0));
+        let selected = [inner.clone(), top.clone()];
+        let o = [&top, &inner].map(|p| world_origin(&scene, p));
+        assert!(near(o[1], Vec3::new(0.0, 2.0, -1.0)), "{}", o[1]);
+        let s = Session::begin(&scene, &selected, Vec2::ZERO).unwrap();
+        let pivot = (o[0] + o[1]) / 2.0;
+        assert!(near(s.origin, pivot), "the median point: {}", s.origin);
+
+        // A move by a world vector moves both by it in the world, the top one exactly.
+        let mut moved = scene.clone();
+        s.apply(&mut moved, Change::Along(GLOBAL_X, 0.5));
+        assert_eq!(
+            brush(&moved, &top).unwrap().transform.translation,
+            Vec3::new(1.5, 0.0, 0.0)
+        );
+        assert!(near(world_origin(&moved, &inner), o[1] + Vec3::X * 0.5));
+        let v = Vec3::new(0.3, -0.2, 0.7);
+        let mut moved = scene.clone();
+        s.apply(&mut moved, Change::By(v));
+        for (p, o) in [&top, &inner].into_iter().zip(o) {
+            assert!(near(world_origin(&moved, p), o + v), "{p:?}");
+        }
+
+        // A quarter turn about the world's y turns both origins about the pivot and both
+        // brushes' axes with them.
+        let mut turned = scene.clone();
+        let y = Constraint {
+            axis: 1,
+            local: false,
+        };
+        s.apply(&mut turned, Change::Turn(About::Held(y), 90.0));
+        let turn = Mat3::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        for (p, o) in [&top, &inner].into_iter().zip(o) {
+            assert!(
+                near(world_origin(&turned, p), pivot + turn * (o - pivot)),
+                "{p:?}"
+            );
+            let (_, before) = world_pose(
+                parent_frame(&scene, p),
+                &brush(&scene, p).unwrap().transform,
+            );
+            let (_, after) = world_pose(
+                parent_frame(&turned, p),
+                &brush(&turned, p).unwrap().transform,
+            );
+            assert!(near(after * Vec3::X, turn * (before * Vec3::X)), "{p:?}");
+        }
+
+        // Scaling doubles both and their distances from the pivot.
+        let mut scaled = scene.clone();
+        s.apply(&mut scaled, Change::Scale(2.0));
+        for (p, o) in [&top, &inner].into_iter().zip(o) {
+            assert!(
+                near(world_origin(&scaled, p), pivot + (o - pivot) * 2.0),
+                "{p:?}"
+            );
+            let scale = |scene: &Scene| brush(scene, p).unwrap().transform.scale;
+            assert_eq!(scale(&scaled), scale(&scene) * 2.0);
+        }
+
+        // Nothing yet gives the start back exactly.
+        s.apply(&mut scaled, Change::None);
+        assert_eq!(scaled, scene);
+    }
+
+    #[test]
+    fn a_brush_inside_a_selected_group_moves_with_the_group_only() {
+        let scene = a_brush_and_a_grouped_one();
+        let (group, inner) = (BrushPath::top(1), BrushPath::top(1).child(0));
+        let s = Session::begin(&scene, &[inner.clone(), group], Vec2::ZERO).unwrap();
+        let before = world_origin(&scene, &inner);
+        let mut moved = scene.clone();
+        s.apply(&mut moved, Change::By(Vec3::Y));
+        assert!(
+            near(world_origin(&moved, &inner), before + Vec3::Y),
+            "moved once"
+        );
+        assert_eq!(brush(&moved, &inner), brush(&scene, &inner));
+        // The active brush (the grouped one) still gives the gizmo its local axes.
+        let local_x = s.axis(Constraint {
+            axis: 0,
+            local: true,
+        });
+        assert!(near(local_x, Vec3::NEG_Z), "{local_x}");
     }
 
     #[test]
