@@ -9,10 +9,10 @@ use animation::{FrameRange, frame_file_name, pose};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sinew_core::deform::{Deformer, SharedWeights};
-use sinew_core::hull::HullSettings;
+use sinew_core::hull::{HullSettings, MAX_HULL_RESOLUTION};
 use sinew_core::image::heatmap;
 use sinew_core::rig::{default_cache_dir, scene_weights};
-use sinew_core::scene::{Scene, check_resolution};
+use sinew_core::scene::{HULL_RESOLUTION_RANGE, Scene, check_resolution};
 use sinew_core::trace::method::{CurveOptions, MAX_SUBDIVISION_LEVELS, Method, MethodRender};
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_core::trace::volume::VolumeSettings;
@@ -81,12 +81,14 @@ pub struct RenderArgs {
     /// Step scale of `small-step`, in (0, 1].
     #[arg(long, default_value_t = 0.25)]
     step_scale: f32,
-    /// Grid cells along the longest axis for `mesh`.
-    #[arg(long, default_value_t = 128)]
+    /// Grid cells along the longest axis for `mesh` (1 to 256).
+    #[arg(long, default_value_t = 128,
+          value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_HULL_RESOLUTION)))]
     mesh_res: u32,
-    /// Grid cells along the longest axis of the hull the curved methods start from (default:
-    /// the scene's render.hull_resolution, else 32).
-    #[arg(long)]
+    /// Grid cells along the longest axis of the hull the curved methods start from, 4 to 256
+    /// (default: the scene's render.hull_resolution, else 32).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(
+        i64::from(*HULL_RESOLUTION_RANGE.start())..=i64::from(*HULL_RESOLUTION_RANGE.end())))]
     hull_res: Option<u32>,
     /// Subdivide hull triangles whose start-point error exceeds this many pixels (0: never, the
     /// default: the Newton start refinement removes that error; see docs/nlst.md).

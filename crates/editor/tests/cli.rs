@@ -155,6 +155,17 @@ fn output_names_folders_and_formats_are_handled_or_named() {
     let (ok, err) = with(&["--subdiv-levels".as_ref(), "100".as_ref()]);
     assert!(!ok && err.contains("--subdiv-levels"), "{err}");
     assert!(!err.contains("error: error:"), "{err}");
+    // Zero grid cells name the flag and its range, not the hull.
+    let (ok, err) = with(&["--mesh-res".as_ref(), "0".as_ref()]);
+    assert!(
+        !ok && err.contains("--mesh-res") && err.contains("1..=256"),
+        "{err}"
+    );
+    let (ok, err) = with(&["--hull-res".as_ref(), "2".as_ref()]);
+    assert!(
+        !ok && err.contains("--hull-res") && err.contains("4..=256"),
+        "{err}"
+    );
 }
 
 #[test]

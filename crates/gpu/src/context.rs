@@ -109,8 +109,21 @@ impl GpuContext {
     }
 
     /// [`GpuContext::new`] as a future.
+    ///
+    /// Without `WGPU_BACKEND`, Vulkan, Metal and DX12 are tried first and GL only where none of
+    /// them has an adapter: a headless machine with Vulkan then never probes EGL's displays
+    /// (each probe prints a warning where `XDG_RUNTIME_DIR` is unset).
     pub async fn new_async() -> Result<Self, GpuError> {
-        Self::open(wgpu::InstanceDescriptor::new_without_display_handle_from_env()).await
+        let from_env = wgpu::InstanceDescriptor::new_without_display_handle_from_env;
+        if std::env::var_os("WGPU_BACKEND").is_some() {
+            return Self::open(from_env()).await;
+        }
+        let mut primary = from_env();
+        primary.backends = wgpu::Backends::PRIMARY;
+        match Self::open(primary).await {
+            Err(GpuError::NoAdapter(_)) => Self::open(from_env()).await,
+            opened => opened,
+        }
     }
 
     /// Opens an adapter of `backends` only (e.g. `wgpu::Backends::GL`), whatever `WGPU_BACKEND`

@@ -226,14 +226,15 @@ impl Validate for Ffd {
                 )));
             }
         }
-        let count: u64 = self.resolution.iter().map(|&n| u64::from(n)).product();
-        if count > MAX_POINTS {
+        // Three u32 factors fit in u128 (a u64 product overflows: found by fuzzing).
+        let count: u128 = self.resolution.iter().map(|&n| u128::from(n)).product();
+        if count > u128::from(MAX_POINTS) {
             return Err(resolution.error(format!(
                 "at most {MAX_POINTS} control points are allowed, found {count}"
             )));
         }
         let [nx, ny, nz] = self.resolution;
-        if self.offsets.len() as u64 != count {
+        if self.offsets.len() as u128 != count {
             return Err(path.field("offsets").error(format!(
                 "a {nx}×{ny}×{nz} lattice needs {count} control point offsets, found {}",
                 self.offsets.len()
@@ -492,5 +493,22 @@ mod tests {
         );
         let flat = Ffd::at_rest(Vec3::ZERO, Vec3::new(1.0, 0.0, 1.0), [4, 4, 4]);
         assert_eq!(flat.validate(&FieldPath::root()).unwrap_err().path, "max");
+    }
+
+    #[test]
+    fn a_resolution_whose_point_count_overflows_u64_is_refused_not_a_panic() {
+        // Found by fuzzing: three u32 resolutions multiplied in u64 overflowed (a panic in
+        // debug builds, a wrapped count in release).
+        let huge = Ffd {
+            resolution: [u32::MAX; 3],
+            ..Ffd::default()
+        };
+        let error = huge.validate(&FieldPath::root()).unwrap_err();
+        assert_eq!(error.path, "resolution");
+        assert!(
+            error.message.starts_with("at most 1000000 control points"),
+            "{}",
+            error.message
+        );
     }
 }

@@ -97,3 +97,21 @@ fn tracks_without_values_leave_them_alone() {
     };
     assert_eq!(clip.duration(), 4.0);
 }
+
+#[test]
+fn a_track_with_more_keys_than_the_limit_is_refused_and_the_limit_itself_passes() {
+    let keys = |n: usize| Track {
+        joint: "elbow".into(),
+        interpolation: Interpolation::Linear,
+        times: (0..n).map(|i| i as f32 * 1e-3).collect(),
+        rotations: vec![Quat::IDENTITY; n],
+        translations: Vec::new(),
+    };
+    let path = FieldPath::root().field("track");
+    assert!(keys(MAX_TRACK_KEYS).validate_keys(&path).is_ok());
+    let error = keys(MAX_TRACK_KEYS + 1).validate_keys(&path).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        format!("track.times: at most {MAX_TRACK_KEYS} keys are allowed, found 100001")
+    );
+}
