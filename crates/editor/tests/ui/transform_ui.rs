@@ -397,6 +397,56 @@ fn dragging_the_move_gizmo_with_two_selected_moves_both_along_x() {
         steps + 1,
         "one drag, one step"
     );
+
+    // Escape, or a right click, in the middle of a drag puts both back exactly, records
+    // nothing and keeps the selection.
+    let centre = view.project(pivot + Vec3::X * step(body).x).unwrap();
+    let grab = Pos2::new(centre.x + 60.0, centre.y);
+    for cancel in [None, Some(PointerButton::Secondary)] {
+        pointer(&mut h, grab, None);
+        pointer(&mut h, grab, Some(true));
+        for i in 1..=3 {
+            pointer(&mut h, grab + egui::vec2(10.0 * i as f32, 0.0), None);
+        }
+        assert_ne!(scene(&h), after, "the drag shows while it runs");
+        match cancel {
+            None => h.key_press(Key::Escape),
+            Some(button) => h.event(egui::Event::PointerButton {
+                pos: grab + egui::vec2(30.0, 0.0),
+                button,
+                pressed: true,
+                modifiers: Modifiers::NONE,
+            }),
+        }
+        h.run();
+        pointer(&mut h, grab + egui::vec2(40.0, 0.0), None);
+        assert_eq!(
+            scene(&h),
+            after,
+            "cancelled: the project as before the drag"
+        );
+        pointer(&mut h, grab + egui::vec2(40.0, 0.0), Some(false));
+        if cancel.is_some() {
+            h.event(egui::Event::PointerButton {
+                pos: grab + egui::vec2(40.0, 0.0),
+                button: PointerButton::Secondary,
+                pressed: false,
+                modifiers: Modifiers::NONE,
+            });
+            h.run();
+        }
+        assert_eq!(scene(&h), after);
+        assert_eq!(
+            h.state().history().undo_len(),
+            steps + 1,
+            "and records nothing"
+        );
+        assert_eq!(
+            h.state().state().selected().count(),
+            2,
+            "Escape did not deselect"
+        );
+    }
 }
 
 #[test]

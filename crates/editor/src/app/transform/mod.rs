@@ -71,6 +71,14 @@ struct Drag {
     handle: Handle,
     kind: Kind,
     session: Session,
+    /// The project when the drag began, put back when Escape or a right click cancels it.
+    start_scene: Scene,
+}
+
+/// Whether Escape (taken from the shortcuts) or a right click cancels a gizmo drag this frame.
+fn cancels(ctx: &egui::Context) -> bool {
+    let escape = ctx.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::Escape));
+    escape || ctx.input(|i| i.pointer.button_pressed(egui::PointerButton::Secondary))
 }
 
 /// The transform tools' state and what they are doing.
@@ -109,6 +117,15 @@ impl Sculpt {
     pub fn keys(&mut self, ctx: &egui::Context, scene: &mut Scene, state: &mut EditorState) {
         if self.swallow && ctx.input(|i| !i.pointer.any_down() && !i.pointer.any_released()) {
             self.swallow = false;
+        }
+        if self.drag.is_some() && cancels(ctx) {
+            // As Blender's: the drag ends and the project is put back exactly; the pointer is
+            // the gizmo's until released.
+            if let Some(drag) = self.drag.take() {
+                *scene = drag.start_scene;
+            }
+            self.swallow = true;
+            return;
         }
         if self.modal.is_none() {
             self.start_modal(ctx, scene, state);
@@ -256,6 +273,7 @@ impl Sculpt {
                         handle,
                         kind,
                         session: Session::begin(scene, &selected, start)?,
+                        start_scene: scene.clone(),
                     })
                 });
             }
