@@ -81,6 +81,10 @@ pub struct EditorState {
     pub deformer_error: Option<ValidationError>,
     /// Deformers left out of the viewport (the file still holds them, and renders apply them).
     pub hidden_deformers: BTreeSet<DeformerId>,
+    /// Object, or a skin's edit or pose mode (Tab, Ctrl+Tab).
+    pub rig_mode: super::rig::RigMode,
+    /// The selected joints of the rigged skin.
+    pub selected_joints: BTreeSet<sinew_core::id::JointId>,
 }
 
 impl EditorState {
@@ -98,6 +102,8 @@ impl EditorState {
             deformer: None,
             deformer_error: None,
             hidden_deformers: BTreeSet::new(),
+            rig_mode: super::rig::RigMode::Object,
+            selected_joints: BTreeSet::new(),
         }
     }
 
@@ -152,13 +158,14 @@ impl EditorState {
         self.hidden.retain(|p| brush(scene, p).is_some());
     }
 
-    /// The scene the viewport draws: hidden brushes and hidden deformers left out; `None` when
-    /// every brush is hidden.
+    /// The scene the viewport draws: hidden brushes and hidden deformers left out, the rigged
+    /// skin at rest in edit mode; `None` when every brush is hidden.
     pub fn drawn_scene(&self, scene: &Scene) -> Option<Scene> {
         let mut drawn = visible_scene(scene, &self.hidden)?;
         drawn
             .deformers
             .retain(|d| !self.hidden_deformers.contains(&d.id()));
+        super::rig::show_rest(&mut drawn, self.rig_mode);
         Some(drawn)
     }
 

@@ -33,6 +33,7 @@ mod project;
 mod properties;
 mod recovery;
 mod render_worker;
+pub mod rig;
 mod shortcuts;
 mod status_bar;
 pub mod transform;
@@ -72,6 +73,8 @@ struct Runtime {
     files: file_tasks::FileTasks,
     /// The gizmo, keyboard transforms and mirror editing.
     sculpt: transform::Sculpt,
+    /// The rigging modes: bones, joint selection and joint transforms.
+    rig: rig::Rig,
     /// Where the Shift+A popup is open.
     add_popup: Option<egui::Pos2>,
     /// File → Export Render…: its dialog and the export in flight.
@@ -120,6 +123,7 @@ impl SinewApp {
                 dialogs: FileDialogs::default(),
                 files: file_tasks::FileTasks::default(),
                 sculpt: transform::Sculpt::default(),
+                rig: rig::Rig::default(),
                 add_popup: None,
                 export: export_render::ExportRender::default(),
                 confirm: None,
@@ -251,6 +255,7 @@ impl eframe::App for SinewApp {
         }
         if self.runtime.confirm.is_none() {
             let (scene, state) = (&mut self.project.scene, &mut self.state);
+            self.runtime.rig.keys(&ctx, scene, state);
             self.runtime.sculpt.keys(&ctx, scene, state);
             actions.extend(shortcuts::shortcuts(&ctx, &self.state));
         }
@@ -314,6 +319,8 @@ impl eframe::App for SinewApp {
             self.runtime
                 .sculpt
                 .viewport_ui(ui, rect, scene, &self.state);
+            let (scene, state) = (&mut self.project.scene, &mut self.state);
+            self.runtime.rig.viewport_ui(ui, rect, scene, state);
         });
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);
@@ -331,7 +338,8 @@ impl eframe::App for SinewApp {
         // one undo step when the button is released.
         let interacting = ctx.input(|i| i.pointer.any_down())
             || ctx.dragged_id().is_some()
-            || self.runtime.sculpt.is_busy();
+            || self.runtime.sculpt.is_busy()
+            || self.runtime.rig.is_busy();
         if !interacting {
             self.history.settle(&self.project.scene);
         }

@@ -50,6 +50,10 @@ pub enum Command {
     TopView,
     /// Deselect.
     Deselect,
+    /// Toggle edit mode (the skin's rest skeleton); taken by the rigging modes.
+    EditMode,
+    /// Toggle pose mode (the skin's posed skeleton); taken by the rigging modes.
+    PoseMode,
 }
 
 impl Command {
@@ -77,6 +81,8 @@ impl Command {
             Command::BottomView => "Bottom view",
             Command::TopView => "Top view",
             Command::Deselect => "Deselect",
+            Command::EditMode => "Edit mode",
+            Command::PoseMode => "Pose mode",
         }
     }
 }
@@ -116,6 +122,8 @@ pub const SHORTCUTS: &[(Modifiers, Key, Command)] = &[
     (Modifiers::COMMAND, Key::Num7, Command::BottomView),
     (Modifiers::NONE, Key::Num7, Command::TopView),
     (Modifiers::NONE, Key::Escape, Command::Deselect),
+    (Modifiers::COMMAND, Key::Tab, Command::PoseMode),
+    (Modifiers::NONE, Key::Tab, Command::EditMode),
 ];
 
 /// The text a menu shows for `command`'s first shortcut, e.g. "Ctrl+Shift+Z".
@@ -167,6 +175,8 @@ pub fn shortcuts(ctx: &egui::Context, state: &EditorState) -> Vec<Action> {
             Command::TopView => Action::AxisView(AxisView::Top, false),
             Command::BottomView => Action::AxisView(AxisView::Top, true),
             Command::Deselect => Action::Select(None),
+            // Taken by `rig::Rig::keys` before these shortcuts; never reached.
+            Command::EditMode | Command::PoseMode => continue,
         };
         actions.push(action);
     }

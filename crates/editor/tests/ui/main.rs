@@ -15,5 +15,6 @@ mod files_ui;
 mod gpu_viewport_ui;
 mod overlays_ui;
 mod recovery_window;
+mod rig_ui;
 mod transform_ui;
 mod window;

@@ -15,7 +15,8 @@ pub mod math;
 mod modal;
 mod session;
 
-pub use session::{Kind, MOVE_STEP, ROTATE_STEP, SCALE_STEP};
+pub(crate) use modal::{digit, parse_typed};
+pub use session::{Constraint, Kind, MOVE_STEP, ROTATE_STEP, SCALE_STEP};
 
 use super::brush_path::BrushPath;
 use super::editor_state::EditorState;
@@ -26,7 +27,7 @@ use gizmo::{Gizmo, Handle};
 use glam::{Vec2, Vec3};
 use math::View;
 use modal::{Modal, Outcome};
-use session::{Constraint, Session};
+use session::Session;
 use sinew_core::scene::Scene;
 
 /// The viewport tool: a gizmo of one kind, or none.

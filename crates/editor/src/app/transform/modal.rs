@@ -43,7 +43,7 @@ pub const KEYS: [(Key, Kind); 3] = [
 ];
 
 /// The amount `typed` stands for; `None` while it holds no digit.
-fn parse_typed(typed: &str) -> Option<f32> {
+pub(crate) fn parse_typed(typed: &str) -> Option<f32> {
     let (sign, digits) = match typed.strip_prefix('-') {
         Some(rest) => (-1.0, rest),
         None => (1.0, typed),
@@ -55,7 +55,7 @@ fn parse_typed(typed: &str) -> Option<f32> {
 }
 
 /// The digit a key types.
-fn digit(key: Key) -> Option<char> {
+pub(crate) fn digit(key: Key) -> Option<char> {
     const DIGITS: [Key; 10] = [
         Key::Num0,
         Key::Num1,

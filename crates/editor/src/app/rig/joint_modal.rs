@@ -1,0 +1,295 @@
+//! Blender's keyboard transforms of joints: R turns the selected joints of the posed skeleton
+//! (pose mode), G moves them in the rest pose (edit mode). As the brushes' (see
+//! `transform::modal`): the pointer drives it, X, Y or Z holds it to a world axis (again: the
+//! active joint's own axis; a third time: free), typed digits give the exact amount (degrees or
+//! units), Ctrl snaps, Enter or a left click confirms, Escape or a right click puts the project
+//! back exactly. While it runs it takes every key.
+
+use super::skeleton::{self, Space};
+use crate::app::transform::math::{View, closest_on_axis, ray_plane, screen_angle, snap};
+use crate::app::transform::{Constraint, MOVE_STEP, ROTATE_STEP, digit, parse_typed};
+use eframe::egui::{self, Event, Key, PointerButton};
+use glam::{Quat, Vec2, Vec3};
+use sinew_core::deform::Skin;
+use sinew_core::id::JointId;
+use sinew_core::scene::Scene;
+use std::collections::BTreeSet;
+
+/// What a joint transform does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Turns the posed joints about their own positions (R in pose mode).
+    Turn,
+    /// Moves the rest joints (G in edit mode).
+    Move,
+}
+
+/// How a joint transform ended, or that it goes on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointOutcome {
+    /// Still running.
+    Going,
+    /// Kept.
+    Confirmed,
+    /// Taken back.
+    Cancelled,
+}
+
+/// A keyboard transform of joints in progress.
+#[derive(Debug, Clone)]
+pub struct JointModal {
+    kind: JointKind,
+    /// The skin as it began.
+    start: Skin,
+    ids: BTreeSet<JointId>,
+    /// The project as it began, put back on cancel.
+    start_scene: Scene,
+    /// Where the turn is centred on screen, and the move's plane passes: the selected joints'
+    /// mean position.
+    pivot: Vec3,
+    /// The active joint's world rotation: its own axes.
+    own: Quat,
+    constraint: Option<Constraint>,
+    typed: String,
+    start_pointer: Vec2,
+    last_pointer: Vec2,
+    /// Screen angle turned so far (radians, counter-clockwise), across half turns.
+    turned: f32,
+    shown: String,
+}
+
+impl JointModal {
+    /// A transform of `kind` of the joints `ids` (`active` gives the own axes) of `skin` in
+    /// `scene`, with the pointer at `pointer`; `None` when none of them is in the skin.
+    pub fn new(
+        kind: JointKind,
+        scene: &Scene,
+        skin: &Skin,
+        ids: &BTreeSet<JointId>,
+        active: Option<JointId>,
+        pointer: Vec2,
+    ) -> Option<Self> {
+        let space = match kind {
+            JointKind::Turn => Space::Posed,
+            JointKind::Move => Space::Rest,
+        };
+        let frames = skeleton::world_frames(skin, space);
+        let picked: Vec<usize> = (0..skin.joints.len())
+            .filter(|&j| ids.contains(&skin.joints[j].id))
+            .collect();
+        if picked.is_empty() {
+            return None;
+        }
+        let pivot = picked.iter().map(|&j| frames[j].1).sum::<Vec3>() / picked.len() as f32;
+        let own = active
+            .and_then(|a| skin.joints.iter().position(|j| j.id == a))
+            .or(picked.last().copied())
+            .map_or(Quat::IDENTITY, |j| frames[j].0);
+        Some(Self {
+            kind,
+            start: skin.clone(),
+            ids: ids.clone(),
+            start_scene: scene.clone(),
+            pivot,
+            own,
+            constraint: None,
+            typed: String::new(),
+            start_pointer: pointer,
+            last_pointer: pointer,
+            turned: 0.0,
+            shown: String::new(),
+        })
+    }
+
+    /// What the status bar shows, e.g. "Rotate joints X 90".
+    pub fn status(&self) -> String {
+        let mut text = match self.kind {
+            JointKind::Turn => "Rotate joints".to_owned(),
+            JointKind::Move => "Move joints".to_owned(),
+        };
+        let constraint = match (self.kind, self.constraint) {
+            (JointKind::Move, None) if !self.typed.is_empty() => Some(Constraint {
+                axis: 0,
+                local: false,
+            }),
+            (_, c) => c,
+        };
+        if let Some(c) = constraint {
+            text.push(' ');
+            text.push_str(&c.label());
+        }
+        text.push(' ');
+        text.push_str(if self.typed.is_empty() {
+            &self.shown
+        } else {
+            &self.typed
+        });
+        text
+    }
+
+    fn axis(&self, c: Constraint) -> Vec3 {
+        let axis = Vec3::AXES[c.axis];
+        if c.local { self.own * axis } else { axis }
+    }
+
+    /// Steps the transform by this frame's keys and pointer, taking every key event, and
+    /// writes it into `scene`.
+    pub fn update(&mut self, ctx: &egui::Context, view: &View, scene: &mut Scene) -> JointOutcome {
+        let (keys, confirm, cancel, snapping, pointer) = ctx.input_mut(|i| {
+            let mut keys = Vec::new();
+            i.events.retain(|e| match e {
+                Event::Key { key, pressed, .. } => {
+                    if *pressed {
+                        keys.push(*key);
+                    }
+                    false
+                }
+                Event::Text(_) => false,
+                _ => true,
+            });
+            (
+                keys,
+                i.pointer.button_pressed(PointerButton::Primary),
+                i.pointer.button_pressed(PointerButton::Secondary),
+                i.modifiers.command,
+                i.pointer.latest_pos(),
+            )
+        });
+        let mut outcome = match (cancel, confirm) {
+            (true, _) => JointOutcome::Cancelled,
+            (_, true) => JointOutcome::Confirmed,
+            _ => JointOutcome::Going,
+        };
+        for key in keys {
+            match key {
+                Key::Escape => outcome = JointOutcome::Cancelled,
+                Key::Enter => outcome = JointOutcome::Confirmed,
+                Key::X | Key::Y | Key::Z => self.constrain(key),
+                Key::Backspace => {
+                    self.typed.pop();
+                }
+                Key::Minus => {
+                    self.typed = match self.typed.strip_prefix('-') {
+                        Some(rest) => rest.to_owned(),
+                        None => format!("-{}", self.typed),
+                    }
+                }
+                Key::Period if !self.typed.contains('.') => self.typed.push('.'),
+                key => self.typed.extend(digit(key)),
+            }
+            if outcome != JointOutcome::Going {
+                break;
+            }
+        }
+        if outcome == JointOutcome::Cancelled {
+            *scene = self.start_scene.clone();
+            return outcome;
+        }
+        let pointer = pointer.map(|p| Vec2::new(p.x, p.y));
+        match self.kind {
+            JointKind::Turn => {
+                let axis = self.constraint.map_or(-view.forward(), |c| self.axis(c));
+                let degrees = match parse_typed(&self.typed) {
+                    Some(amount) => amount,
+                    None => {
+                        let d = pointer
+                            .and_then(|p| self.pointer_turn(view, axis, p, snapping))
+                            .unwrap_or(0.0);
+                        self.shown = format!("{d:.1}°");
+                        d
+                    }
+                };
+                let turn = Quat::from_axis_angle(axis.normalize(), degrees.to_radians());
+                skeleton::turn_posed(scene, &self.start, &self.ids, |_| turn);
+            }
+            JointKind::Move => {
+                let delta = match parse_typed(&self.typed) {
+                    Some(amount) => {
+                        let c = self.constraint.unwrap_or(Constraint {
+                            axis: 0,
+                            local: false,
+                        });
+                        self.axis(c) * amount
+                    }
+                    None => {
+                        let d = pointer
+                            .and_then(|p| self.pointer_move(view, p, snapping))
+                            .unwrap_or(Vec3::ZERO);
+                        self.shown = format!("{:.3}, {:.3}, {:.3}", d.x, d.y, d.z);
+                        d
+                    }
+                };
+                skeleton::move_rest(scene, &self.start, &self.ids, delta);
+            }
+        }
+        outcome
+    }
+
+    /// X, Y or Z: the world axis, then the active joint's own, then free again.
+    fn constrain(&mut self, key: Key) {
+        let axis = match key {
+            Key::X => 0,
+            Key::Y => 1,
+            _ => 2,
+        };
+        self.constraint = match self.constraint {
+            Some(c) if c.axis == axis && !c.local => Some(Constraint { axis, local: true }),
+            Some(c) if c.axis == axis => None,
+            _ => Some(Constraint { axis, local: false }),
+        };
+    }
+
+    /// The turn in degrees the pointer made about `axis` around the pivot on screen
+    /// (counter-clockwise is positive about an axis pointing at the eye). Once per frame.
+    fn pointer_turn(
+        &mut self,
+        view: &View,
+        axis: Vec3,
+        pointer: Vec2,
+        snapping: bool,
+    ) -> Option<f32> {
+        let centre = view.project(self.pivot)?;
+        if pointer.distance(centre) > 1.0 && self.last_pointer.distance(centre) > 1.0 {
+            self.turned += screen_angle(centre, self.last_pointer, pointer);
+        }
+        self.last_pointer = pointer;
+        let sign = if axis.dot(view.forward()) > 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let degrees = (self.turned * sign).to_degrees();
+        Some(if snapping {
+            snap(degrees, ROTATE_STEP)
+        } else {
+            degrees
+        })
+    }
+
+    /// The world move the pointer made: along the constraint's axis, else in the view's plane
+    /// through the pivot.
+    fn pointer_move(&self, view: &View, pointer: Vec2, snapping: bool) -> Option<Vec3> {
+        let delta = match self.constraint {
+            Some(c) => {
+                let axis = self.axis(c);
+                let at = |p: Vec2| {
+                    let (o, d) = view.ray(p);
+                    closest_on_axis(self.pivot, axis, o, d)
+                };
+                axis * (at(pointer)? - at(self.start_pointer)?)
+            }
+            None => {
+                let at = |p: Vec2| {
+                    let (o, d) = view.ray(p);
+                    ray_plane(self.pivot, view.forward(), o, d)
+                };
+                at(pointer)? - at(self.start_pointer)?
+            }
+        };
+        Some(if snapping {
+            Vec3::from_array(delta.to_array().map(|c| snap(c, MOVE_STEP)))
+        } else {
+            delta
+        })
+    }
+}

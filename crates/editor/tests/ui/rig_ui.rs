@@ -1,0 +1,237 @@
+//! Rigging through the real UI with egui_kittest: edit mode (Tab) adds joints inside the shape by
+//! clicks on its surface, pose mode (Ctrl+Tab) turns a joint with R, each one undo step; and a
+//! snapshot of the posed creature with its bones.
+//!
+//! Snapshots render on wgpu: run through `scripts/test` (or with lavapipe set up as it does).
+
+use crate::common;
+
+use common::{click_at, harness, scene, snapshot, snapshot_harness_of};
+use eframe::egui::{self, Key, Modifiers};
+use egui_kittest::Harness;
+use glam::{Quat, Vec3};
+use sinew_core::brush::{Brush, Shape};
+use sinew_core::deform::{Deformer, Joint, Pose, Skin};
+use sinew_core::rig::WeightSettings;
+use sinew_core::scene::Scene;
+use sinew_editor::app::rig::RigMode;
+use sinew_editor::app::rig::skeleton::{self, Space};
+use sinew_editor::app::{Project, SinewApp};
+
+/// A capsule along x at height 1 with a skin of one joint at its left end, at rest; the weights
+/// coarse, so that posing it is cheap.
+fn capsule_with_a_root() -> Scene {
+    let mut scene = Scene::default_scene();
+    let template = scene.brushes[0].clone();
+    scene.brushes = vec![Brush {
+        name: "body".to_owned(),
+        shape: Shape::Capsule {
+            a: Vec3::new(-1.0, 0.0, 0.0),
+            b: Vec3::new(1.0, 0.0, 0.0),
+            radius: 0.4,
+        },
+        transform: sinew_core::brush::Transform {
+            translation: Vec3::new(0.0, 1.0, 0.0),
+            ..Default::default()
+        },
+        displace: None,
+        ..template
+    }];
+    let rest = Pose {
+        translation: Vec3::new(-1.0, 1.0, 0.0),
+        rotation: Quat::IDENTITY,
+    };
+    scene.deformers = vec![Deformer::Skin(Skin {
+        joints: vec![Joint {
+            name: "root".to_owned(),
+            parent: None,
+            rest,
+            posed: rest,
+            ..Default::default()
+        }],
+        weights: WeightSettings { resolution: 8 },
+        ..Default::default()
+    })];
+    scene
+}
+
+fn the_skin(h: &Harness<'_, SinewApp>) -> Skin {
+    match &scene(h).deformers[0] {
+        Deformer::Skin(s) => s.clone(),
+        other => panic!("not a skin: {other:?}"),
+    }
+}
+
+/// Where the world point `p` is drawn in the viewport.
+fn screen(h: &Harness<'_, SinewApp>, p: Vec3) -> egui::Pos2 {
+    let (_, view) = h.state().sculpt().view().expect("the viewport was drawn");
+    let at = view.project(p).expect("in front of the camera");
+    egui::pos2(at.x, at.y)
+}
+
+/// A click where the world point `p` is drawn.
+fn click_on(h: &mut Harness<'_, SinewApp>, p: Vec3) {
+    let at = screen(h, p);
+    click_at(h, at);
+}
+
+fn keys(h: &mut Harness<'_, SinewApp>, keys: &[Key]) {
+    for key in keys {
+        h.key_press(*key);
+        h.run();
+    }
+}
+
+#[test]
+fn add_two_joints_rotate_one_in_pose_mode_and_undo_each_step() {
+    let mut h = harness(Project::new(capsule_with_a_root()));
+    keys(&mut h, &[Key::Num1]);
+    keys(&mut h, &[Key::Tab]);
+    assert!(
+        matches!(h.state().state().rig_mode, RigMode::Edit(_)),
+        "Tab enters edit mode: {:?}",
+        h.state().state().rig_mode
+    );
+    let root = the_skin(&h).joints[0].id;
+    click_on(&mut h, Vec3::new(-1.0, 1.0, 0.0));
+    assert_eq!(h.state().state().selected_joints, [root].into());
+
+    // A click on the surface in front of the middle of the capsule: the ray enters at z = 0.4
+    // and leaves at z = -0.4, so the joint lands on the axis.
+    let steps = h.state().history().undo_len();
+    click_on(&mut h, Vec3::new(0.0, 1.0, 0.0));
+    let skin = the_skin(&h);
+    assert_eq!(skin.joints.len(), 2, "a click on the surface adds a joint");
+    assert_eq!(
+        skin.joints[1].parent,
+        Some(0),
+        "parented to the selected joint"
+    );
+    let placed = skeleton::world_frames(&skin, Space::Rest)[1].1;
+    assert!(
+        (placed - Vec3::new(0.0, 1.0, 0.0)).length() < 0.02,
+        "inside the shape, halfway between entry and exit: {placed}"
+    );
+    assert_eq!(h.state().history().undo_len(), steps + 1, "one undo step");
+    let first = skin.joints[1].id;
+    assert_eq!(h.state().state().selected_joints, [first].into());
+
+    click_on(&mut h, Vec3::new(0.85, 1.0, 0.0));
+    let skin = the_skin(&h);
+    assert_eq!(skin.joints.len(), 3);
+    assert_eq!(skin.joints[2].parent, Some(1), "parented to the new joint");
+    assert_eq!(h.state().history().undo_len(), steps + 2);
+
+    // Pose mode: select the first new joint on its bone's head, turn it a quarter about z.
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Tab);
+    h.run();
+    assert!(matches!(h.state().state().rig_mode, RigMode::Pose(_)));
+    click_on(&mut h, Vec3::new(0.0, 1.0, 0.0));
+    let ids: Vec<_> = the_skin(&h).joints.iter().map(|j| j.id).collect();
+    assert_eq!(h.state().state().selected_joints, [first].into(), "{ids:?}");
+    let aside = screen(&h, Vec3::new(0.4, 0.5, 0.0));
+    h.hover_at(aside);
+    h.run();
+    let before = the_skin(&h);
+    keys(&mut h, &[Key::R, Key::Z, Key::Num9, Key::Num0, Key::Enter]);
+    let skin = the_skin(&h);
+    let rest = skeleton::world_frames(&skin, Space::Rest);
+    let posed = skeleton::world_frames(&skin, Space::Posed);
+    let quarter = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+    let want = rest[1].1 + quarter * (rest[2].1 - rest[1].1);
+    assert!(
+        (posed[2].1 - want).length() < 1e-4 && (posed[1].1 - rest[1].1).length() < 1e-6,
+        "the child swings up about the turned joint: {} vs {want}",
+        posed[2].1
+    );
+    assert!(
+        skin.joints
+            .iter()
+            .zip(&before.joints)
+            .all(|(a, b)| a.rest == b.rest),
+        "pose mode leaves the rest pose alone"
+    );
+    assert_eq!(
+        h.state().history().undo_len(),
+        steps + 3,
+        "the turn is one step"
+    );
+
+    let undo = |h: &mut Harness<'_, SinewApp>| {
+        h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+        h.run();
+    };
+    undo(&mut h);
+    let skin = the_skin(&h);
+    assert_eq!(skin.joints.len(), 3);
+    assert!(skin.is_at_rest(), "undo takes the turn back");
+    undo(&mut h);
+    assert_eq!(the_skin(&h).joints.len(), 2, "then the second joint");
+    undo(&mut h);
+    assert_eq!(the_skin(&h).joints.len(), 1, "then the first");
+    assert_eq!(the_skin(&h), skin_of(&capsule_with_a_root()));
+}
+
+fn skin_of(scene: &Scene) -> Skin {
+    match &scene.deformers[0] {
+        Deformer::Skin(s) => s.clone(),
+        _ => unreachable!(),
+    }
+}
+
+/// Selects the joint `name` by a click on its circle in the viewport.
+fn select_joint(h: &mut Harness<'_, SinewApp>, name: &str) {
+    let skin = the_skin(h);
+    let j = skin.joints.iter().position(|j| j.name == name).unwrap();
+    click_on(h, skeleton::world_frames(&skin, Space::Posed)[j].1);
+    assert_eq!(
+        h.state().state().selected_joints,
+        [skin.joints[j].id].into(),
+        "{name} selected at {:?}",
+        screen(h, skeleton::world_frames(&skin, Space::Posed)[j].1)
+    );
+}
+
+#[test]
+fn snapshot_of_a_posed_creature_with_its_bones() {
+    let mut creature = Scene::default_scene();
+    for d in &mut creature.deformers {
+        if let Deformer::Skin(skin) = d {
+            // Coarse weights: the snapshot is of the posing and the bones, and a 40-cell solve
+            // costs this 2-core machine most of a minute.
+            skin.weights = WeightSettings { resolution: 16 };
+        }
+    }
+    let mut h = snapshot_harness_of(Project::new(creature));
+    // From the side (the creature faces +x), framed.
+    keys(&mut h, &[Key::Num1, Key::Home]);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Tab);
+    h.run();
+    let (rect, _) = h.state().sculpt().view().expect("the viewport was drawn");
+    h.hover_at(rect.center());
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 150.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Unknown,
+        modifiers: Modifiers::NONE,
+    });
+    h.run();
+    let poses: [(&str, &[Key]); 3] = [
+        ("neck", &[Key::Num3, Key::Num0]),
+        ("front hip left", &[Key::Num3, Key::Num5]),
+        ("tail 3", &[Key::Minus, Key::Num3, Key::Num0]),
+    ];
+    for (joint, degrees) in poses {
+        select_joint(&mut h, joint);
+        h.hover_at(rect.center());
+        h.run();
+        keys(&mut h, &[Key::R, Key::Z]);
+        keys(&mut h, degrees);
+        keys(&mut h, &[Key::Enter]);
+    }
+    let skin = the_skin(&h);
+    assert!(!skin.is_at_rest(), "posed");
+    assert_eq!(h.state().state().selected_joints.len(), 1);
+    snapshot(&mut h, "posed_creature_bones");
+}
