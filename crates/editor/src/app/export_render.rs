@@ -232,8 +232,12 @@ impl ExportRender {
                         ui.add(egui::TextEdit::singleline(&mut s.path).desired_width(220.0))
                             .labelled_by(label.id)
                             .on_hover_text("a .png path; missing folders are made");
-                        let browse = ui.add_enabled(self.browse.is_none(), egui::Button::new("Browse…"));
-                        if browse.on_hover_text("choose the file in a dialog").clicked() {
+                        let browse =
+                            ui.add_enabled(self.browse.is_none(), egui::Button::new("Browse…"));
+                        if browse
+                            .on_hover_text("choose the file in a dialog")
+                            .clicked()
+                        {
                             let start_in = std::path::Path::new(&s.path)
                                 .parent()
                                 .filter(|p| p.is_dir())
