@@ -179,18 +179,39 @@ fn parameter_edits_build_no_pipeline_and_a_deformer_edit_no_undeformed_hull() {
 
 #[test]
 fn the_gpu_viewport_shows_the_hull_and_hands_the_heatmap_to_the_cpu_worker() {
-    let mut h = harness_with(twisted_bar(), ViewportChoice::Gpu, |p| p.overlays.hull = true);
+    let mut h = harness_with(twisted_bar(), ViewportChoice::Gpu, |p| {
+        p.overlays.hull = true
+    });
     render_until_refined(&mut h);
     // The wireframe comes from the callback's hull stages (deformed on the CPU for the overlay).
     let start = Instant::now();
-    while h.state().viewport_shown().and_then(|s| s.overlay.hull.as_ref()).is_none() {
-        assert!(start.elapsed() < Duration::from_secs(60), "no hull wireframe");
+    while h
+        .state()
+        .viewport_shown()
+        .and_then(|s| s.overlay.hull.as_ref())
+        .is_none()
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no hull wireframe"
+        );
         h.step();
         h.render().expect("kittest renders on wgpu");
     }
-    let wire = h.state().viewport_shown().unwrap().overlay.hull.clone().unwrap();
+    let wire = h
+        .state()
+        .viewport_shown()
+        .unwrap()
+        .overlay
+        .hull
+        .clone()
+        .unwrap();
     assert!(wire.triangles > 100, "{} triangles", wire.triangles);
-    assert_eq!(h.state().viewport_shown().unwrap().evals_per_pixel, None, "drawn on the GPU");
+    assert_eq!(
+        h.state().viewport_shown().unwrap().evals_per_pixel,
+        None,
+        "drawn on the GPU"
+    );
     // The heatmap is coloured from per-pixel counts only the CPU worker has: it draws then.
     h.get_by_label("Overlays").click();
     h.run();
@@ -200,7 +221,10 @@ fn the_gpu_viewport_shows_the_hull_and_hands_the_heatmap_to_the_cpu_worker() {
     assert!(h.state_mut().wait_for_full_render(Duration::from_secs(120)));
     h.run();
     let shown = h.state().viewport_shown().unwrap();
-    assert!(shown.evals_per_pixel.is_some(), "the CPU worker drew the heatmap");
+    assert!(
+        shown.evals_per_pixel.is_some(),
+        "the CPU worker drew the heatmap"
+    );
     h.get_by_label_contains("overlay image on the CPU");
 }
 
@@ -208,7 +232,11 @@ fn the_gpu_viewport_shows_the_hull_and_hands_the_heatmap_to_the_cpu_worker() {
 fn a_gpu_device_fault_falls_back_to_the_cpu_worker_with_a_message() {
     let mut h = harness(twisted_bar(), ViewportChoice::Gpu);
     render_until_refined(&mut h);
-    assert_eq!(h.state().viewport_shown().unwrap().evals_per_pixel, None, "on the GPU");
+    assert_eq!(
+        h.state().viewport_shown().unwrap().evals_per_pixel,
+        None,
+        "on the GPU"
+    );
     h.state().inject_gpu_fault();
     // The faulting frame, then the frame whose poll sees the fault and hands over.
     for _ in 0..3 {

@@ -277,7 +277,10 @@ fn the_hull_overlay_of_an_undeformed_scene_shows_the_hull_curved_rays_would_star
             assert!(wire.triangles > 1000, "{} triangles", wire.triangles);
             break;
         }
-        assert!(start.elapsed() < Duration::from_secs(120), "no hull wireframe");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no hull wireframe"
+        );
     }
 }
 
