@@ -9,10 +9,12 @@ use super::orbit::AxisView;
 use super::outliner;
 use super::project::Project;
 use eframe::egui;
+use sinew_core::bounds::Aabb;
 use sinew_core::brush::{Brush, Shape};
 use sinew_core::ir::compile_brushes;
 use sinew_core::scene::Scene;
 use sinew_core::validate::FieldPath;
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 /// One request to the editor.
@@ -55,7 +57,7 @@ pub enum Action {
     ToggleSelected(BrushPath),
     /// Move a brush in the tree (an outliner drag): reorder, or into or out of a group.
     MoveBrush(BrushPath, outliner::Drop),
-    /// Frame the selected brush (the whole scene when nothing is selected).
+    /// Frame the selected brushes (the whole scene when nothing is selected).
     FrameSelected,
     /// Frame the whole scene.
     FrameAll,
@@ -153,16 +155,12 @@ impl SinewApp {
             Action::ToggleSelected(path) => state.toggle_selected(path),
             Action::MoveBrush(from, to) => outliner::move_brush(scene, state, &from, &to),
             Action::FrameSelected => {
-                let bounds = match &state.selection {
-                    // A nested brush is framed through its top-level ancestor, whose transform
-                    // places the whole group.
-                    Some(path) => scene.brushes.get(path.indices()[0]).and_then(|b| {
-                        compile_brushes(std::slice::from_ref(b), &FieldPath::root()).ok()
-                    }),
-                    None => scene.compile().ok(),
+                let bounds = match state.selection {
+                    Some(_) => selection_bounds(scene, state),
+                    None => scene.compile().ok().map(|p| p.bounds),
                 };
-                if let Some(program) = bounds {
-                    state.camera.frame(&program.bounds);
+                if let Some(bounds) = bounds {
+                    state.camera.frame(&bounds);
                 }
             }
             Action::FrameAll => {
@@ -194,6 +192,18 @@ impl SinewApp {
             Err(e) => self.state.notice = Some(format!("could not save: {e}")),
         }
     }
+}
+
+/// The box holding every selected brush, each framed through its top-level ancestor (whose
+/// transform places the whole group); unbounded brushes (planes) are left out.
+fn selection_bounds(scene: &Scene, state: &EditorState) -> Option<Aabb> {
+    let tops: BTreeSet<usize> = state.selected().map(|p| p.indices()[0]).collect();
+    tops.iter()
+        .filter_map(|&i| scene.brushes.get(i))
+        .filter_map(|b| compile_brushes(std::slice::from_ref(b), &FieldPath::root()).ok())
+        .map(|p| p.bounds)
+        .filter(|b| b.is_finite() && !b.is_empty())
+        .reduce(|a, b| a.union(&b))
 }
 
 /// Deletes every selected brush (a brush inside a selected group goes with the group) in one

@@ -441,3 +441,34 @@ fn delete_duplicate_and_hide_act_on_every_selected_brush_in_one_step() {
     h.run();
     assert_eq!(scene(&h), start, "one undo restores the exact project");
 }
+
+#[test]
+fn frame_selected_frames_every_selected_brush() {
+    use sinew_core::ir::compile_brushes;
+    use sinew_core::validate::FieldPath;
+    let mut h = default_harness();
+    let start = scene(&h);
+    let bounds = |name: &str| {
+        let b = start.brushes.iter().find(|b| b.name == name).unwrap();
+        compile_brushes(std::slice::from_ref(b), &FieldPath::root())
+            .unwrap()
+            .bounds
+    };
+    h.get_by_role_and_label(Role::Button, "head").click();
+    h.run();
+    h.key_press(Key::F);
+    h.run();
+    let head = h.state().state().camera;
+    assert!((head.target - bounds("head").center()).length() < 1e-5);
+    shift_click_row(&mut h, "tail tip");
+    h.key_press(Key::F);
+    h.run();
+    let both = h.state().state().camera;
+    let union = bounds("head").union(&bounds("tail tip"));
+    assert!(
+        (both.target - union.center()).length() < 1e-5,
+        "{}",
+        both.target
+    );
+    assert!(both.distance > head.distance, "the view holds both");
+}
