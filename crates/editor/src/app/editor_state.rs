@@ -28,6 +28,10 @@ pub struct Panels {
     /// The deformer stack (View → Deformers; missing in storage written before it existed).
     #[serde(default)]
     pub deformers: bool,
+    /// The animation timeline above the status bar (View → Timeline; missing in storage
+    /// written before it existed).
+    #[serde(default)]
+    pub timeline: bool,
 }
 
 impl Default for Panels {
@@ -37,6 +41,7 @@ impl Default for Panels {
             properties: true,
             history: false,
             deformers: false,
+            timeline: false,
         }
     }
 }
@@ -85,6 +90,8 @@ pub struct EditorState {
     pub rig_mode: super::rig::RigMode,
     /// The selected joints of the rigged skin.
     pub selected_joints: BTreeSet<sinew_core::id::JointId>,
+    /// The animation timeline: the clip that poses the drawn scene, the current time, playback.
+    pub timeline: super::timeline::Timeline,
 }
 
 impl EditorState {
@@ -104,6 +111,7 @@ impl EditorState {
             hidden_deformers: BTreeSet::new(),
             rig_mode: super::rig::RigMode::Object,
             selected_joints: BTreeSet::new(),
+            timeline: super::timeline::Timeline::default(),
         }
     }
 
@@ -158,13 +166,15 @@ impl EditorState {
         self.hidden.retain(|p| brush(scene, p).is_some());
     }
 
-    /// The scene the viewport draws: hidden brushes and hidden deformers left out, the rigged
-    /// skin at rest in edit mode; `None` when every brush is hidden.
+    /// The scene the viewport draws: hidden brushes and hidden deformers left out, the
+    /// timeline's skin posed by its clip at the current time, the rigged skin at rest in edit
+    /// mode; `None` when every brush is hidden.
     pub fn drawn_scene(&self, scene: &Scene) -> Option<Scene> {
         let mut drawn = visible_scene(scene, &self.hidden)?;
         drawn
             .deformers
             .retain(|d| !self.hidden_deformers.contains(&d.id()));
+        self.timeline.pose(scene, self.deformer, &mut drawn);
         super::rig::show_rest(&mut drawn, self.rig_mode);
         Some(drawn)
     }

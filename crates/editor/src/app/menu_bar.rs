@@ -101,6 +101,7 @@ pub fn menu_bar_ui(
             ui.checkbox(&mut panels.properties, "Properties");
             ui.checkbox(&mut panels.history, "History");
             ui.checkbox(&mut panels.deformers, "Deformers");
+            ui.checkbox(&mut panels.timeline, "Timeline");
             ui.menu_button("Overlays", |ui| {
                 super::overlays::toggles_ui(ui, &mut state.persisted.overlays);
             });

@@ -36,6 +36,7 @@ mod render_worker;
 pub mod rig;
 mod shortcuts;
 mod status_bar;
+pub mod timeline;
 pub mod transform;
 mod viewport;
 
@@ -248,6 +249,12 @@ impl eframe::App for SinewApp {
         let mut actions: Vec<Action> = Vec::new();
         actions.extend(self.runtime.dialogs.poll());
         self.runtime.viewport.poll(&ctx);
+        let shown = self
+            .runtime
+            .viewport
+            .shown()
+            .map(|s| (s.request, s.downscale));
+        timeline::tick(&ctx, &self.project.scene, &mut self.state, shown);
         let closing = ctx.input(|i| i.viewport().close_requested());
         if closing && !self.runtime.allow_close && self.project.is_dirty() {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
@@ -257,6 +264,7 @@ impl eframe::App for SinewApp {
             let (scene, state) = (&mut self.project.scene, &mut self.state);
             self.runtime.rig.keys(&ctx, scene, state);
             self.runtime.sculpt.keys(&ctx, scene, state);
+            timeline::keys(&ctx, scene, state);
             actions.extend(shortcuts::shortcuts(&ctx, &self.state));
         }
 
@@ -271,6 +279,11 @@ impl eframe::App for SinewApp {
         egui::Panel::bottom("status bar").show(ui, |ui| {
             status_bar::status_bar_ui(ui, &self.runtime.viewport, &self.state);
         });
+        if self.state.persisted.panels.timeline {
+            egui::Panel::bottom("timeline").show(ui, |ui| {
+                timeline::timeline_ui(ui, &mut self.project.scene, &mut self.state);
+            });
+        }
         if self.state.persisted.panels.outliner {
             egui::Panel::left("outliner")
                 .resizable(true)

@@ -54,6 +54,10 @@ pub enum Command {
     EditMode,
     /// Toggle pose mode (the skin's posed skeleton); taken by the rigging modes.
     PoseMode,
+    /// Play or pause the timeline.
+    PlayPause,
+    /// Insert a key for the selected joints at the current frame.
+    InsertKey,
 }
 
 impl Command {
@@ -83,6 +87,8 @@ impl Command {
             Command::Deselect => "Deselect",
             Command::EditMode => "Edit mode",
             Command::PoseMode => "Pose mode",
+            Command::PlayPause => "Play/pause",
+            Command::InsertKey => "Insert key",
         }
     }
 }
@@ -124,6 +130,8 @@ pub const SHORTCUTS: &[(Modifiers, Key, Command)] = &[
     (Modifiers::NONE, Key::Escape, Command::Deselect),
     (Modifiers::COMMAND, Key::Tab, Command::PoseMode),
     (Modifiers::NONE, Key::Tab, Command::EditMode),
+    (Modifiers::NONE, Key::Space, Command::PlayPause),
+    (Modifiers::NONE, Key::I, Command::InsertKey),
 ];
 
 /// The text a menu shows for `command`'s first shortcut, e.g. "Ctrl+Shift+Z".
@@ -177,6 +185,8 @@ pub fn shortcuts(ctx: &egui::Context, state: &EditorState) -> Vec<Action> {
             Command::Deselect => Action::Select(None),
             // Taken by `rig::Rig::keys` before these shortcuts; never reached.
             Command::EditMode | Command::PoseMode => continue,
+            // Taken by `timeline::keys` before these shortcuts; never reached.
+            Command::PlayPause | Command::InsertKey => continue,
         };
         actions.push(action);
     }

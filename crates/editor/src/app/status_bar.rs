@@ -57,6 +57,10 @@ pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &Edit
             ui.separator();
             ui.colored_label(ui.visuals().error_fg_color, error);
         }
+        if let Some(playing) = super::timeline::status(state) {
+            ui.separator();
+            ui.label(playing);
+        }
         if let Some(notice) = &state.notice {
             ui.separator();
             ui.label(notice);

@@ -34,6 +34,7 @@ fn persisted() -> Persisted {
             properties: false,
             history: false,
             deformers: true,
+            timeline: false,
         },
         ..Persisted::default()
     }

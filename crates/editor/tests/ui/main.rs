@@ -16,5 +16,6 @@ mod gpu_viewport_ui;
 mod overlays_ui;
 mod recovery_window;
 mod rig_ui;
+mod timeline_ui;
 mod transform_ui;
 mod window;
