@@ -402,6 +402,20 @@ fn delete_duplicate_and_hide_act_on_every_selected_brush_in_one_step() {
     h.key_press(Key::H);
     h.run();
     assert!(h.state().state().hidden.is_empty());
+    // The outliner eye of a selected brush takes the selection with it; another brush's eye
+    // hides that brush only.
+    h.get_by_label("head visible").click();
+    h.run();
+    assert_eq!(h.state().state().hidden, both.clone().into());
+    h.get_by_label("body visible").click();
+    h.run();
+    assert!(h.state().state().hidden.is_empty());
+    let neck = index(&start, "neck").unwrap();
+    h.get_by_label("neck visible").click();
+    h.run();
+    assert_eq!(h.state().state().hidden, [BrushPath::top(neck)].into());
+    h.key_press_modifiers(Modifiers::ALT, Key::H);
+    h.run();
 
     // Shift+D copies both, each after its original, in one step; the copies are selected, the
     // active brush's copy active.
