@@ -333,7 +333,8 @@ impl eframe::App for SinewApp {
                 .sculpt
                 .viewport_ui(ui, rect, scene, &self.state);
             let (scene, state) = (&mut self.project.scene, &mut self.state);
-            self.runtime.rig.viewport_ui(ui, rect, scene, state);
+            let tool = (self.runtime.sculpt.tool, self.runtime.sculpt.local);
+            self.runtime.rig.viewport_ui(ui, rect, scene, state, tool);
         });
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);

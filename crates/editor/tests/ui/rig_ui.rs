@@ -235,3 +235,79 @@ fn snapshot_of_a_posed_creature_with_its_bones() {
     assert_eq!(h.state().state().selected_joints.len(), 1);
     snapshot(&mut h, "posed_creature_bones");
 }
+
+fn pointer(h: &mut Harness<'_, SinewApp>, pos: egui::Pos2, pressed: Option<bool>) {
+    h.event(match pressed {
+        None => egui::Event::PointerMoved(pos),
+        Some(pressed) => egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        },
+    });
+    h.run();
+}
+
+/// Drags the pointer from `from` to `to` degrees along the screen circle of `radius` points
+/// about `centre` (counter-clockwise as seen, y down), in 15° steps.
+fn drag_around(
+    h: &mut Harness<'_, SinewApp>,
+    centre: egui::Pos2,
+    radius: f32,
+    (from, to): (f32, f32),
+    release: bool,
+) {
+    let at = |deg: f32| {
+        let a = deg.to_radians();
+        centre + egui::vec2(a.cos(), -a.sin()) * radius
+    };
+    pointer(h, at(from), None);
+    pointer(h, at(from), Some(true));
+    let steps = ((to - from) / 15.0).abs().ceil() as usize;
+    for k in 1..=steps {
+        pointer(h, at(from + (to - from) * k as f32 / steps as f32), None);
+    }
+    if release {
+        pointer(h, at(to), Some(false));
+    }
+}
+
+#[test]
+fn dragging_the_joint_rotation_gizmos_z_ring_turns_the_joint_and_escape_cancels() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness(Project::new(capsule_with_a_root()));
+    keys(&mut h, &[Key::Num1]);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Tab);
+    h.run();
+    h.get_by_label("Rotate").click();
+    h.run();
+    let root = Vec3::new(-1.0, 1.0, 0.0);
+    click_on(&mut h, root);
+    let centre = screen(&h, root);
+    let steps = h.state().history().undo_len();
+    // From 45° to 135° on the Z ring (the X and Y rings are seen edge-on, as lines through
+    // the centre, so the diagonal is the Z ring's alone).
+    let radius = sinew_editor::app::transform::ARROW_POINTS;
+    drag_around(&mut h, centre, radius, (45.0, 135.0), true);
+    let turned = the_skin(&h).joints[0].posed.rotation;
+    let quarter = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+    assert!(
+        turned.angle_between(quarter) < 1e-3,
+        "a quarter turn about z: {turned}"
+    );
+    assert_eq!(h.state().history().undo_len(), steps + 1, "one undo step");
+
+    // A second drag, cancelled with Escape while the button is held.
+    let before = scene(&h);
+    drag_around(&mut h, centre, radius, (45.0, 100.0), false);
+    assert_ne!(scene(&h), before, "the drag turns the joint while it lasts");
+    keys(&mut h, &[Key::Escape]);
+    pointer(&mut h, centre + egui::vec2(0.0, -radius), Some(false));
+    assert_eq!(scene(&h), before, "Escape puts the pose back");
+    assert_eq!(
+        h.state().history().undo_len(),
+        steps + 1,
+        "and records no step"
+    );
+}

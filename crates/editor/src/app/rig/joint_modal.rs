@@ -58,6 +58,35 @@ pub struct JointModal {
     shown: String,
 }
 
+/// Where a transform of `kind` of the joints `ids` of `skin` is centred (their mean position,
+/// posed for a turn, at rest for a move) and the own axes it uses (the world rotation of
+/// `active`, else of the last selected joint); `None` when none of them is in the skin.
+pub fn frame(
+    kind: JointKind,
+    skin: &Skin,
+    ids: &BTreeSet<JointId>,
+    active: Option<JointId>,
+) -> Option<(Vec3, Quat)> {
+    let space = match kind {
+        JointKind::Turn => Space::Posed,
+        JointKind::Move => Space::Rest,
+    };
+    let frames = skeleton::world_frames(skin, space);
+    let picked: Vec<usize> = (0..skin.joints.len())
+        .filter(|&j| ids.contains(&skin.joints[j].id))
+        .collect();
+    if picked.is_empty() {
+        return None;
+    }
+    let pivot = picked.iter().map(|&j| frames[j].1).sum::<Vec3>() / picked.len() as f32;
+    let own = active
+        .and_then(|a| skin.joints.iter().position(|j| j.id == a))
+        .filter(|j| picked.contains(j))
+        .or(picked.last().copied())
+        .map_or(Quat::IDENTITY, |j| frames[j].0);
+    Some((pivot, own))
+}
+
 impl JointModal {
     /// A transform of `kind` of the joints `ids` (`active` gives the own axes) of `skin` in
     /// `scene`, with the pointer at `pointer`; `None` when none of them is in the skin.
@@ -69,22 +98,7 @@ impl JointModal {
         active: Option<JointId>,
         pointer: Vec2,
     ) -> Option<Self> {
-        let space = match kind {
-            JointKind::Turn => Space::Posed,
-            JointKind::Move => Space::Rest,
-        };
-        let frames = skeleton::world_frames(skin, space);
-        let picked: Vec<usize> = (0..skin.joints.len())
-            .filter(|&j| ids.contains(&skin.joints[j].id))
-            .collect();
-        if picked.is_empty() {
-            return None;
-        }
-        let pivot = picked.iter().map(|&j| frames[j].1).sum::<Vec3>() / picked.len() as f32;
-        let own = active
-            .and_then(|a| skin.joints.iter().position(|j| j.id == a))
-            .or(picked.last().copied())
-            .map_or(Quat::IDENTITY, |j| frames[j].0);
+        let (pivot, own) = frame(kind, skin, ids, active)?;
         Some(Self {
             kind,
             start: skin.clone(),
@@ -182,10 +196,37 @@ impl JointModal {
             }
         }
         if outcome == JointOutcome::Cancelled {
-            *scene = self.start_scene.clone();
+            self.cancel(scene);
             return outcome;
         }
-        let pointer = pointer.map(|p| Vec2::new(p.x, p.y));
+        self.follow(view, pointer.map(|p| Vec2::new(p.x, p.y)), snapping, scene);
+        outcome
+    }
+
+    /// Where the transform is centred.
+    pub fn pivot(&self) -> Vec3 {
+        self.pivot
+    }
+
+    /// Puts the project back as the transform found it.
+    pub fn cancel(&self, scene: &mut Scene) {
+        *scene = self.start_scene.clone();
+    }
+
+    /// Holds the transform to `constraint` (a gizmo ring's axis), or frees it.
+    pub fn set_constraint(&mut self, constraint: Option<Constraint>) {
+        self.constraint = constraint;
+    }
+
+    /// Writes into `scene` the transform the typed amount gives, else the pointer at `pointer`
+    /// (a gizmo drag calls this once per frame).
+    pub fn follow(
+        &mut self,
+        view: &View,
+        pointer: Option<Vec2>,
+        snapping: bool,
+        scene: &mut Scene,
+    ) {
         match self.kind {
             JointKind::Turn => {
                 let axis = self.constraint.map_or(-view.forward(), |c| self.axis(c));
@@ -222,7 +263,6 @@ impl JointModal {
                 skeleton::move_rest(scene, &self.start, &self.ids, delta);
             }
         }
-        outcome
     }
 
     /// X, Y or Z: the world axis, then the active joint's own, then free again.

@@ -12,6 +12,7 @@
 //! transform runs.
 
 mod bones;
+mod joint_gizmo;
 mod joint_modal;
 mod panel;
 mod place;
@@ -19,6 +20,7 @@ pub mod skeleton;
 
 use super::editor_state::EditorState;
 use super::pick::{PickPurpose, PickRequest, pick_now, pixel_at};
+use super::transform::Tool;
 use super::transform::math::View;
 use super::viewport::fit_width;
 use bones::Highlight;
@@ -97,6 +99,8 @@ pub struct Rig {
     saved_notice: Option<Option<String>>,
     /// The Skeleton window's name field: the joint and the text typed.
     rename: Option<(JointId, String)>,
+    /// A drag of the joint rotation gizmo in progress.
+    gizmo_drag: Option<joint_gizmo::JointDrag>,
 }
 
 /// The skin Tab and Ctrl+Tab act on: the deformer panel's selection if it is a skin, else the
@@ -116,7 +120,7 @@ fn target_skin(scene: &Scene, state: &EditorState) -> Option<DeformerId> {
 impl Rig {
     /// Whether a joint transform is in progress (the history waits for its end).
     pub fn is_busy(&self) -> bool {
-        self.modal.is_some() || self.swallow
+        self.modal.is_some() || self.swallow || self.gizmo_drag.is_some()
     }
 
     /// The joint clicked last.
@@ -133,6 +137,19 @@ impl Rig {
             self.swallow = false;
         }
         self.forget_missing(scene, state);
+        if self.gizmo_drag.is_some() {
+            // Escape (taken from the shortcuts) or a right click cancels a gizmo drag; the
+            // pointer is the gizmo's until released.
+            let cancel = ctx.input_mut(|i| {
+                i.consume_key(Modifiers::NONE, Key::Escape)
+                    || i.pointer.button_pressed(egui::PointerButton::Secondary)
+            });
+            if let Some(drag) = self.gizmo_drag.take_if(|_| cancel) {
+                drag.cancel(scene);
+                self.swallow = true;
+            }
+            return;
+        }
         if let Some(modal) = self.modal.as_mut() {
             let Some((_, view)) = self.view else { return };
             let outcome = modal.update(ctx, &view, scene);
@@ -265,13 +282,15 @@ impl Rig {
 
     /// In edit and pose mode: draws the skeleton, the mode header and the Skeleton window over
     /// the viewport at `rect`, and takes its clicks (select a joint; in edit mode, a click on
-    /// the surface adds one).
+    /// the surface adds one); in pose mode with the toolbar's Rotate `tool`, the rotation gizmo
+    /// on the selected joints (`local`: the active joint's own axes).
     pub fn viewport_ui(
         &mut self,
         ui: &mut egui::Ui,
         rect: egui::Rect,
         scene: &mut Scene,
         state: &mut EditorState,
+        (tool, local): (Tool, bool),
     ) {
         let ppp = ui.ctx().pixels_per_point();
         let px = |v: f32| (v * ppp).round().max(1.0) as u32;
@@ -344,6 +363,23 @@ impl Rig {
             })
             .collect();
         bones::paint(&ui.painter_at(rect), &projection, &drawn);
+        if matches!(state.rig_mode, RigMode::Pose(_))
+            && tool == Tool::Rotate
+            && self.modal.is_none()
+        {
+            let skin = skin.clone();
+            let input = joint_gizmo::GizmoInput {
+                rect,
+                view,
+                skin: &skin,
+                ids: &state.selected_joints,
+                active: self.active,
+                local,
+            };
+            joint_gizmo::gizmo_ui(ui, &input, scene, &mut self.gizmo_drag);
+        } else {
+            self.gizmo_drag = None;
+        }
         let mut mode = state.rig_mode;
         panel::header_ui(ui, rect, &mut mode);
         if mode != state.rig_mode {

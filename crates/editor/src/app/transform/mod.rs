@@ -15,7 +15,9 @@ pub mod math;
 mod modal;
 mod session;
 
+pub(crate) use gizmo::{Gizmo, Handle};
 pub(crate) use modal::{digit, parse_typed};
+pub use gizmo::ARROW_POINTS;
 pub use session::{Constraint, Kind, MOVE_STEP, ROTATE_STEP, SCALE_STEP};
 
 use super::brush_path::BrushPath;
@@ -23,7 +25,6 @@ use super::editor_state::EditorState;
 use super::mirror::{MirrorAxis, MirrorFollow};
 use super::viewport::fit_width;
 use eframe::egui;
-use gizmo::{Gizmo, Handle};
 use glam::{Vec2, Vec3};
 use math::View;
 use modal::{Modal, Outcome};
