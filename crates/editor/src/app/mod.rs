@@ -23,6 +23,7 @@ mod files;
 mod gpu_viewport;
 mod history;
 mod history_panel;
+mod kelvinlet_tool;
 mod menu_bar;
 pub mod mirror;
 mod orbit;
@@ -74,6 +75,8 @@ struct Runtime {
     files: file_tasks::FileTasks,
     /// The gizmo, keyboard transforms and mirror editing.
     sculpt: transform::Sculpt,
+    /// The Kelvinlet tool's grab and the selected Kelvinlet's gizmo.
+    kelvinlet: kelvinlet_tool::KelvinletTool,
     /// The rigging modes: bones, joint selection and joint transforms.
     rig: rig::Rig,
     /// Where the Shift+A popup is open.
@@ -124,6 +127,7 @@ impl SinewApp {
                 dialogs: FileDialogs::default(),
                 files: file_tasks::FileTasks::default(),
                 sculpt: transform::Sculpt::default(),
+                kelvinlet: kelvinlet_tool::KelvinletTool::default(),
                 rig: rig::Rig::default(),
                 add_popup: None,
                 export: export_render::ExportRender::default(),
@@ -264,6 +268,7 @@ impl eframe::App for SinewApp {
             let (scene, state) = (&mut self.project.scene, &mut self.state);
             self.runtime.rig.keys(&ctx, scene, state);
             self.runtime.sculpt.keys(&ctx, scene, state);
+            self.runtime.kelvinlet.keys(&ctx, scene, state);
             timeline::keys(&ctx, scene, state);
             actions.extend(shortcuts::shortcuts(&ctx, &self.state));
         }
@@ -321,17 +326,26 @@ impl eframe::App for SinewApp {
                 });
         }
         egui::CentralPanel::no_frame().show(ui, |ui| {
+            let grab_tool = self.runtime.sculpt.tool == transform::Tool::Kelvinlet;
             actions.extend(viewport::viewport_ui(
                 ui,
                 &mut self.runtime.viewport,
                 &self.project.scene,
                 &mut self.state,
+                grab_tool,
             ));
             let rect = ui.max_rect();
             let scene = &mut self.project.scene;
             self.runtime
                 .sculpt
                 .viewport_ui(ui, rect, scene, &self.state);
+            if let Some((rect, view)) = self.runtime.sculpt.view() {
+                let picked = self.runtime.viewport.take_grab_pick();
+                let state = &mut self.state;
+                self.runtime
+                    .kelvinlet
+                    .viewport_ui(ui, rect, view, scene, state, picked, grab_tool);
+            }
             let (scene, state) = (&mut self.project.scene, &mut self.state);
             let tool = (self.runtime.sculpt.tool, self.runtime.sculpt.local);
             self.runtime.rig.viewport_ui(ui, rect, scene, state, tool);
@@ -353,7 +367,8 @@ impl eframe::App for SinewApp {
         let interacting = ctx.input(|i| i.pointer.any_down())
             || ctx.dragged_id().is_some()
             || self.runtime.sculpt.is_busy()
-            || self.runtime.rig.is_busy();
+            || self.runtime.rig.is_busy()
+            || self.runtime.kelvinlet.is_dragging();
         if !interacting {
             self.history.settle(&self.project.scene);
         }

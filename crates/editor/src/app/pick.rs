@@ -36,6 +36,8 @@ pub enum PickPurpose {
     },
     /// Put the 3D cursor on the surface under the pointer.
     Cursor,
+    /// Start a Kelvinlet grab at the (deformed) surface point under the pointer.
+    KelvinletGrab,
 }
 
 /// One pixel to pick, and the view it is in.

@@ -55,6 +55,8 @@ pub struct ViewportRuntime {
     gpu: Option<GpuViewport>,
     /// The thread that picks in deformed views.
     picker: Picker,
+    /// The newest answer to a press of the Kelvinlet tool, for the tool to take.
+    grab_pick: Option<PickAnswer>,
     /// Whether the CPU worker draws in place of the GPU viewport, for an overlay only it draws.
     cpu_overlay: bool,
     /// Why the GPU viewport stopped (its device faulted): the CPU worker draws from then on.
@@ -67,6 +69,7 @@ impl ViewportRuntime {
         Self {
             worker: RenderWorker::spawn(repaint.clone()),
             picker: Picker::spawn(repaint),
+            grab_pick: None,
             texture: None,
             next_image: None,
             shown: None,
@@ -147,6 +150,11 @@ impl ViewportRuntime {
     /// Whether a click in a deformed view waits for its pick.
     pub fn picking(&self) -> bool {
         self.picker.is_busy()
+    }
+
+    /// Takes the answer to a press of the Kelvinlet tool, once it came.
+    pub fn take_grab_pick(&mut self) -> Option<PickAnswer> {
+        self.grab_pick.take()
     }
 
     /// Whether the worker thread is alive.
@@ -299,12 +307,14 @@ pub fn fit_width(mut camera: Camera, width: u32, height: u32) -> Camera {
 }
 
 /// Draws the viewport and moves the camera by the pointer; a click selects the brush under it
-/// (or nothing, on the background).
+/// (or nothing, on the background). With the Kelvinlet tool (`grab_tool`) a press asks for the
+/// surface under the pointer instead, for the tool to take (`ViewportRuntime::take_grab_pick`).
 pub fn viewport_ui(
     ui: &mut egui::Ui,
     runtime: &mut ViewportRuntime,
     scene: &Scene,
     state: &mut EditorState,
+    grab_tool: bool,
 ) -> Option<Action> {
     let (rect, response) =
         ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
@@ -322,7 +332,7 @@ pub fn viewport_ui(
         .clicked()
         .then(|| response.interact_pointer_pos())
         .flatten()
-        .filter(|_| !modifiers.alt)
+        .filter(|_| !modifiers.alt && !grab_tool)
         .map(|_| PickPurpose::Select {
             add: modifiers.shift,
         });
@@ -332,8 +342,12 @@ pub fn viewport_ui(
         .flatten()
         .filter(|_| modifiers.shift)
         .map(|_| PickPurpose::Cursor);
-    if let Some(purpose) = clicked.or(placed)
-        && let Some(pos) = response.interact_pointer_pos()
+    let pressed = ui.input(|i| i.pointer.primary_pressed());
+    let grabbed = (grab_tool && pressed && !modifiers.alt && response.hovered())
+        .then_some(PickPurpose::KelvinletGrab);
+    let press = ui.input(|i| i.pointer.press_origin());
+    if let Some(purpose) = clicked.or(placed).or(grabbed)
+        && let Some(pos) = response.interact_pointer_pos().or(press)
     {
         let drawn = state.drawn_scene(scene);
         let shown = drawn.is_some();
@@ -351,12 +365,12 @@ pub fn viewport_ui(
             Some(Ok(None))
         };
         match now {
-            Some(hit) => action = apply_pick(scene, state, PickAnswer { request, hit }),
+            Some(hit) => action = accept_pick(runtime, scene, state, PickAnswer { request, hit }),
             None => runtime.picker.submit(request),
         }
     }
     while let Some(answer) = runtime.picker.try_recv() {
-        action = apply_pick(scene, state, answer).or(action);
+        action = accept_pick(runtime, scene, state, answer).or(action);
     }
 
     let painter = ui.painter_at(rect);
@@ -396,6 +410,20 @@ pub fn viewport_ui(
     action
 }
 
+/// Keeps the answer to a press of the Kelvinlet tool for the tool; applies any other.
+fn accept_pick(
+    runtime: &mut ViewportRuntime,
+    scene: &Scene,
+    state: &mut EditorState,
+    answer: PickAnswer,
+) -> Option<Action> {
+    if answer.request.purpose == PickPurpose::KelvinletGrab {
+        runtime.grab_pick = Some(answer);
+        return None;
+    }
+    apply_pick(scene, state, answer)
+}
+
 /// What a pick's answer does: a selection change (returned), or the 3D cursor moved; a trace
 /// failure goes to the status bar.
 fn apply_pick(scene: &Scene, state: &mut EditorState, answer: PickAnswer) -> Option<Action> {
@@ -419,6 +447,8 @@ fn apply_pick(scene: &Scene, state: &mut EditorState, answer: PickAnswer) -> Opt
             );
             None
         }
+        // Taken by the Kelvinlet tool before it gets here (`accept_pick`).
+        PickPurpose::KelvinletGrab => None,
     }
 }
 

@@ -13,6 +13,7 @@ mod deformer_panel_ui;
 mod editor_ui;
 mod files_ui;
 mod gpu_viewport_ui;
+mod kelvinlet_ui;
 mod overlays_ui;
 mod recovery_window;
 mod rig_ui;

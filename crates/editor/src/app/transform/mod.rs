@@ -15,9 +15,9 @@ pub mod math;
 mod modal;
 mod session;
 
+pub use gizmo::ARROW_POINTS;
 pub(crate) use gizmo::{Gizmo, Handle};
 pub(crate) use modal::{digit, parse_typed};
-pub use gizmo::ARROW_POINTS;
 pub use session::{Constraint, Kind, MOVE_STEP, ROTATE_STEP, SCALE_STEP};
 
 use super::brush_path::BrushPath;
@@ -43,14 +43,22 @@ pub enum Tool {
     Rotate,
     /// The scale gizmo.
     Scale,
+    /// Press and drag on the surface to grab it with a new Kelvinlet (`app::kelvinlet_tool`).
+    Kelvinlet,
 }
 
 impl Tool {
-    const ALL: [Tool; 4] = [Tool::Select, Tool::Move, Tool::Rotate, Tool::Scale];
+    const ALL: [Tool; 5] = [
+        Tool::Select,
+        Tool::Move,
+        Tool::Rotate,
+        Tool::Scale,
+        Tool::Kelvinlet,
+    ];
 
     fn kind(self) -> Option<Kind> {
         match self {
-            Tool::Select => None,
+            Tool::Select | Tool::Kelvinlet => None,
             Tool::Move => Some(Kind::Move),
             Tool::Rotate => Some(Kind::Rotate),
             Tool::Scale => Some(Kind::Scale),
@@ -63,6 +71,7 @@ impl Tool {
             Tool::Move => "Move",
             Tool::Rotate => "Rotate",
             Tool::Scale => "Scale",
+            Tool::Kelvinlet => "Kelvinlet",
         }
     }
 }
