@@ -5,7 +5,7 @@
 //! pinch's stretches as three axis handles. Drawn and hit-tested through the transform gizmo's
 //! [`View`], so it sits on the traced image; [`dragged`] is what a drag of each handle does.
 
-use crate::app::transform::math::{View, closest_on_axis, ray_plane, screen_angle};
+use crate::app::transform::math::{View, closest_on_axis, ray_plane, screen_angle, to_segment};
 use eframe::egui::{self, Color32, Pos2, Stroke};
 use glam::{Mat3, Vec2, Vec3};
 use sinew_core::deform::{Falloff, Kelvinlet, KelvinletBrush};
@@ -58,13 +58,6 @@ pub enum Handle {
 
 fn pos(v: Vec2) -> Pos2 {
     Pos2::new(v.x, v.y)
-}
-
-/// Distance from `p` to the segment from `a` to `b`.
-fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-    p.distance(a + ab * t)
 }
 
 /// Every radius of `k`'s falloff, `radius` first, from the inside out.

@@ -3,7 +3,7 @@
 //! axis), and square-tipped handles to scale. Drawn with egui's painter through the viewport's
 //! own projection; brushes have one uniform scale, so every scale handle scales uniformly.
 
-use super::math::View;
+use super::math::{View, to_segment};
 use super::session::Kind;
 use eframe::egui::{self, Color32, Pos2, Stroke};
 use glam::{Vec2, Vec3};
@@ -42,13 +42,6 @@ pub enum Handle {
 
 fn pos(v: Vec2) -> Pos2 {
     Pos2::new(v.x, v.y)
-}
-
-/// Distance from `p` to the segment from `a` to `b`.
-fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-    p.distance(a + ab * t)
 }
 
 /// The gizmo of one brush in one view.

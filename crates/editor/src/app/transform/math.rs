@@ -102,6 +102,14 @@ pub fn ray_plane(origin: Vec3, normal: Vec3, ray_origin: Vec3, ray_dir: Vec3) ->
     (t > 0.0).then(|| ray_origin + ray_dir * t)
 }
 
+/// Distance from the screen point `p` to the segment from `a` to `b` (how near the pointer is
+/// to a gizmo's line).
+pub fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+    p.distance(a + ab * t)
+}
+
 /// The angle in radians, counter-clockwise as seen on screen (y down), from `from` to `to`
 /// about `centre`; in (−π, π].
 pub fn screen_angle(centre: Vec2, from: Vec2, to: Vec2) -> f32 {
