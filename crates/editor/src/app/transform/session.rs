@@ -70,6 +70,15 @@ pub const GLOBAL_X: Constraint = Constraint {
     local: false,
 };
 
+/// The world direction of `constraint` for a brush turned by `rotation` in the world.
+fn axis_of(rotation: Mat3, constraint: Constraint) -> Vec3 {
+    if constraint.local {
+        rotation.col(constraint.axis).normalize()
+    } else {
+        Vec3::AXES[constraint.axis]
+    }
+}
+
 /// The axis a turn held to `constraint` is about: the view's axis when there is none.
 fn about(constraint: Option<Constraint>, view: &View) -> About {
     constraint.map_or(About::World(-view.forward()), About::Held)
@@ -121,11 +130,7 @@ impl Item {
 
     /// The world direction of `constraint` for this brush: a world axis, or its own.
     fn axis(&self, constraint: Constraint) -> Vec3 {
-        if constraint.local {
-            self.rotation.col(constraint.axis).normalize()
-        } else {
-            Vec3::AXES[constraint.axis]
-        }
+        axis_of(self.rotation, constraint)
     }
 
     /// The start transform with the origin moved by the world vector `delta` (exactly the start
@@ -239,11 +244,7 @@ impl Session {
     /// The world direction of `constraint` for the gizmo and the pointer: a world axis, or the
     /// active brush's own.
     pub fn axis(&self, constraint: Constraint) -> Vec3 {
-        if constraint.local {
-            self.rotation.col(constraint.axis).normalize()
-        } else {
-            Vec3::AXES[constraint.axis]
-        }
+        axis_of(self.rotation, constraint)
     }
 
     /// Gives each brush its transform after `change`, if it is still the brush the session
