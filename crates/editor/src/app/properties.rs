@@ -18,6 +18,9 @@ pub fn properties_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut EditorSta
     ui.heading("Properties");
     ui.separator();
     let Some(path) = state.selection.clone() else {
+        if super::rig::panel::skeleton_panel_ui(ui, scene, state) {
+            return;
+        }
         ui.label("Nothing selected: click a brush in the outliner, or add one with Shift+A.");
         error_ui(ui, state.field_error.as_ref());
         return;

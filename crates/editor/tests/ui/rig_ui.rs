@@ -311,3 +311,63 @@ fn dragging_the_joint_rotation_gizmos_z_ring_turns_the_joint_and_escape_cancels(
         "and records no step"
     );
 }
+
+#[test]
+fn in_edit_mode_g_moves_a_joint_the_properties_panel_renames_it_and_x_deletes_it() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness(Project::new(capsule_with_a_root()));
+    keys(&mut h, &[Key::Num1, Key::Tab]);
+    click_on(&mut h, Vec3::new(-1.0, 1.0, 0.0));
+    click_on(&mut h, Vec3::new(0.0, 1.0, 0.0));
+    let added = the_skin(&h);
+    assert_eq!(added.joints.len(), 2);
+    let start = skeleton::world_frames(&added, Space::Rest)[1].1;
+
+    let aside = screen(&h, Vec3::new(0.4, 0.5, 0.0));
+    h.hover_at(aside);
+    h.run();
+    keys(
+        &mut h,
+        &[
+            Key::G,
+            Key::Y,
+            Key::Num0,
+            Key::Period,
+            Key::Num1,
+            Key::Enter,
+        ],
+    );
+    let moved = the_skin(&h);
+    let at = skeleton::world_frames(&moved, Space::Rest)[1].1;
+    assert!(
+        (at - (start + Vec3::new(0.0, 0.1, 0.0))).length() < 1e-5,
+        "G Y 0.1 moves the joint up by 0.1: {at}"
+    );
+    assert_eq!(
+        moved.joints[1].posed, moved.joints[1].rest,
+        "posed follows rest"
+    );
+
+    // The properties panel lists the skeleton and names the selected joint.
+    assert!(h.query_by_label("root").is_some(), "the joints are listed");
+    h.get_by_label("joint name").focus();
+    h.run();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::A);
+    h.get_by_label("joint name").type_text("tip");
+    h.run();
+    h.key_press(Key::Enter);
+    h.run();
+    assert_eq!(the_skin(&h).joints[1].name, "tip");
+
+    let (rect, _) = h.state().sculpt().view().unwrap();
+    h.hover_at(rect.center());
+    h.run();
+    let steps = h.state().history().undo_len();
+    keys(&mut h, &[Key::X]);
+    assert_eq!(the_skin(&h).joints.len(), 1, "X deletes the selected joint");
+    assert!(h.state().state().selected_joints.is_empty());
+    assert_eq!(h.state().history().undo_len(), steps + 1);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(the_skin(&h).joints[1].name, "tip", "undo brings it back");
+}

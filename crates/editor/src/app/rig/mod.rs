@@ -1,6 +1,6 @@
 //! Rigging modes, as Blender's armature modes: **Object** (the default: brushes are edited),
 //! **Edit** (Tab: the selected skin's rest skeleton; click the surface to add a joint inside the
-//! shape, G moves joints, X deletes them, the Skeleton window renames them; the viewport shows
+//! shape, G moves joints, X deletes them, the properties panel renames them; the viewport shows
 //! the rest pose) and **Pose** (Ctrl+Tab: R turns the selected joints of the posed skeleton; the
 //! viewport shows the posed shape). In both, the bones are drawn over the image and a click on a
 //! bone selects its joint (Shift+click adds or takes it out).
@@ -14,7 +14,7 @@
 mod bones;
 mod joint_gizmo;
 mod joint_modal;
-mod panel;
+pub mod panel;
 mod place;
 pub mod skeleton;
 
@@ -85,7 +85,7 @@ pub fn show_rest(drawn: &mut Scene, mode: RigMode) {
     }
 }
 
-/// The rigging modes' runtime: the joint transform in progress and the rename being typed.
+/// The rigging modes' runtime: the joint transform or gizmo drag in progress.
 #[derive(Debug, Default)]
 pub struct Rig {
     modal: Option<JointModal>,
@@ -97,8 +97,6 @@ pub struct Rig {
     swallow: bool,
     /// The status bar's message before the joint transform took it.
     saved_notice: Option<Option<String>>,
-    /// The Skeleton window's name field: the joint and the text typed.
-    rename: Option<(JointId, String)>,
     /// A drag of the joint rotation gizmo in progress.
     gizmo_drag: Option<joint_gizmo::JointDrag>,
 }
@@ -212,7 +210,6 @@ impl Rig {
             state.selected_joints.clear();
         }
         state.rig_mode = next;
-        self.rename = None;
         if let Some((_, skin)) = next.skin().and_then(|id| skeleton::skin(scene, id)) {
             state.notice = Some(format!(
                 "{}: {} joints (Tab: edit mode, Ctrl+Tab: pose mode)",
@@ -280,7 +277,7 @@ impl Rig {
         }
     }
 
-    /// In edit and pose mode: draws the skeleton, the mode header and the Skeleton window over
+    /// In edit and pose mode: draws the skeleton and the mode header over
     /// the viewport at `rect`, and takes its clicks (select a joint; in edit mode, a click on
     /// the surface adds one); in pose mode with the toolbar's Rotate `tool`, the rotation gizmo
     /// on the selected joints (`local`: the active joint's own axes).
@@ -385,9 +382,6 @@ impl Rig {
         if mode != state.rig_mode {
             let next = (mode != RigMode::Object).then_some(mode);
             self.switch(scene, state, next.or(Some(RigMode::Object)));
-        }
-        if let RigMode::Edit(id) | RigMode::Pose(id) = state.rig_mode {
-            panel::skeleton_ui(ui, rect, scene, state, id, &mut self.rename);
         }
     }
 
