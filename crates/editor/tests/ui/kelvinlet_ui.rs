@@ -446,3 +446,60 @@ fn an_outer_radius_dragged_inside_the_radius_is_refused_with_the_loaders_message
         "{notice}"
     );
 }
+
+#[test]
+fn dragging_the_scale_and_pinch_handles_sets_the_rate_and_the_stretch() {
+    let centre = Vec3::new(-0.3, 0.9, 0.3);
+    let scale = Kelvinlet {
+        centre,
+        brush: KelvinletBrush::Scale { rate: 0.5 },
+        radius: 0.3,
+        ..Kelvinlet::default()
+    };
+    let mut h = selected_kelvinlet(scale);
+    let c = on_screen(&h, centre);
+    let per_point = world_per_point(&h, centre);
+    // The scale handle sits (1 + rate) radii up and to the right of the centre.
+    let up_right = egui::vec2(1.0, -1.0).normalized();
+    let handle = c + up_right * (1.5 * 0.3 / per_point);
+    pointer(&mut h, handle, None);
+    press(&mut h, handle, true);
+    let end = drag_by(&mut h, handle, up_right * 20.0);
+    press(&mut h, end, false);
+    let KelvinletBrush::Scale { rate } = last_kelvinlet(&scene(&h)).brush else {
+        panic!("a scale")
+    };
+    // 20 points further out is 20 × per_point / radius more rate. Tolerance: f32 rounding.
+    let want = 0.5 + 20.0 * per_point / 0.3;
+    assert!((rate - want).abs() < 1e-3, "rate {rate}, want {want}");
+
+    let pinch = Kelvinlet {
+        centre,
+        brush: KelvinletBrush::Pinch {
+            matrix: glam::Mat3::from_diagonal(Vec3::new(0.2, -0.1, -0.1)),
+        },
+        radius: 0.3,
+        ..Kelvinlet::default()
+    };
+    let mut h = selected_kelvinlet(pinch);
+    // The x handle sits (1 + m_xx) radii along +x: flat on screen in the front view.
+    let handle = c + egui::vec2(1.2 * 0.3 / per_point, 0.0);
+    pointer(&mut h, handle, None);
+    press(&mut h, handle, true);
+    let end = drag_by(&mut h, handle, egui::vec2(-15.0, 4.0));
+    press(&mut h, end, false);
+    let k = last_kelvinlet(&scene(&h));
+    let KelvinletBrush::Pinch { matrix } = k.brush else {
+        panic!("a pinch")
+    };
+    // The point of the x axis nearest the pointer's ray is 15 points nearer the centre (the
+    // 4 points off the axis do not count); half the change leaves each other diagonal entry.
+    let change = -15.0 * per_point / 0.3;
+    let want = glam::Mat3::from_diagonal(Vec3::new(
+        0.2 + change,
+        -0.1 - change / 2.0,
+        -0.1 - change / 2.0,
+    ));
+    assert!(matrix.abs_diff_eq(want, 1e-3), "{matrix} vs {want}");
+    scene(&h).check().expect("still symmetric and traceless");
+}
