@@ -6,9 +6,9 @@
 //! back exactly. While it runs it takes every key.
 
 use super::skeleton::{self, Space};
-use crate::app::transform::math::{View, closest_on_axis, ray_plane, screen_angle, snap};
-use crate::app::transform::{Constraint, MOVE_STEP, ROTATE_STEP, digit, parse_typed};
-use eframe::egui::{self, Event, Key, PointerButton};
+use crate::app::transform::math::{TurnCounter, View, closest_on_axis, ray_plane, snap};
+use crate::app::transform::{Constraint, MOVE_STEP, Outcome, ROTATE_STEP, Typing};
+use eframe::egui;
 use glam::{Quat, Vec2, Vec3};
 use sinew_core::deform::Skin;
 use sinew_core::id::JointId;
@@ -22,17 +22,6 @@ pub enum JointKind {
     Turn,
     /// Moves the rest joints (G in edit mode).
     Move,
-}
-
-/// How a joint transform ended, or that it goes on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JointOutcome {
-    /// Still running.
-    Going,
-    /// Kept.
-    Confirmed,
-    /// Taken back.
-    Cancelled,
 }
 
 /// A keyboard transform of joints in progress.
@@ -49,12 +38,10 @@ pub struct JointModal {
     pivot: Vec3,
     /// The active joint's world rotation: its own axes.
     own: Quat,
-    constraint: Option<Constraint>,
-    typed: String,
+    typing: Typing,
     start_pointer: Vec2,
-    last_pointer: Vec2,
-    /// Screen angle turned so far (radians, counter-clockwise), across half turns.
-    turned: f32,
+    /// The pointer's turn about the pivot so far.
+    turn: TurnCounter,
     shown: String,
 }
 
@@ -106,11 +93,9 @@ impl JointModal {
             start_scene: scene.clone(),
             pivot,
             own,
-            constraint: None,
-            typed: String::new(),
+            typing: Typing::default(),
             start_pointer: pointer,
-            last_pointer: pointer,
-            turned: 0.0,
+            turn: TurnCounter::new(pointer),
             shown: String::new(),
         })
     }
@@ -121,8 +106,9 @@ impl JointModal {
             JointKind::Turn => "Rotate joints".to_owned(),
             JointKind::Move => "Move joints".to_owned(),
         };
-        let constraint = match (self.kind, self.constraint) {
-            (JointKind::Move, None) if !self.typed.is_empty() => Some(Constraint {
+        let typed = &self.typing.typed;
+        let constraint = match (self.kind, self.typing.constraint) {
+            (JointKind::Move, None) if !typed.is_empty() => Some(Constraint {
                 axis: 0,
                 local: false,
             }),
@@ -133,11 +119,7 @@ impl JointModal {
             text.push_str(&c.label());
         }
         text.push(' ');
-        text.push_str(if self.typed.is_empty() {
-            &self.shown
-        } else {
-            &self.typed
-        });
+        text.push_str(if typed.is_empty() { &self.shown } else { typed });
         text
     }
 
@@ -148,58 +130,13 @@ impl JointModal {
 
     /// Steps the transform by this frame's keys and pointer, taking every key event, and
     /// writes it into `scene`.
-    pub fn update(&mut self, ctx: &egui::Context, view: &View, scene: &mut Scene) -> JointOutcome {
-        let (keys, confirm, cancel, snapping, pointer) = ctx.input_mut(|i| {
-            let mut keys = Vec::new();
-            i.events.retain(|e| match e {
-                Event::Key { key, pressed, .. } => {
-                    if *pressed {
-                        keys.push(*key);
-                    }
-                    false
-                }
-                Event::Text(_) => false,
-                _ => true,
-            });
-            (
-                keys,
-                i.pointer.button_pressed(PointerButton::Primary),
-                i.pointer.button_pressed(PointerButton::Secondary),
-                i.modifiers.command,
-                i.pointer.latest_pos(),
-            )
-        });
-        let mut outcome = match (cancel, confirm) {
-            (true, _) => JointOutcome::Cancelled,
-            (_, true) => JointOutcome::Confirmed,
-            _ => JointOutcome::Going,
-        };
-        for key in keys {
-            match key {
-                Key::Escape => outcome = JointOutcome::Cancelled,
-                Key::Enter => outcome = JointOutcome::Confirmed,
-                Key::X | Key::Y | Key::Z => self.constrain(key),
-                Key::Backspace => {
-                    self.typed.pop();
-                }
-                Key::Minus => {
-                    self.typed = match self.typed.strip_prefix('-') {
-                        Some(rest) => rest.to_owned(),
-                        None => format!("-{}", self.typed),
-                    }
-                }
-                Key::Period if !self.typed.contains('.') => self.typed.push('.'),
-                key => self.typed.extend(digit(key)),
-            }
-            if outcome != JointOutcome::Going {
-                break;
-            }
-        }
-        if outcome == JointOutcome::Cancelled {
+    pub fn update(&mut self, ctx: &egui::Context, view: &View, scene: &mut Scene) -> Outcome {
+        let (outcome, pointer, snapping) = self.typing.step(ctx);
+        if outcome == Outcome::Cancelled {
             self.cancel(scene);
             return outcome;
         }
-        self.follow(view, pointer.map(|p| Vec2::new(p.x, p.y)), snapping, scene);
+        self.follow(view, pointer, snapping, scene);
         outcome
     }
 
@@ -215,7 +152,7 @@ impl JointModal {
 
     /// Holds the transform to `constraint` (a gizmo ring's axis), or frees it.
     pub fn set_constraint(&mut self, constraint: Option<Constraint>) {
-        self.constraint = constraint;
+        self.typing.constraint = constraint;
     }
 
     /// Writes into `scene` the transform the typed amount gives, else the pointer at `pointer`
@@ -229,8 +166,11 @@ impl JointModal {
     ) {
         match self.kind {
             JointKind::Turn => {
-                let axis = self.constraint.map_or(-view.forward(), |c| self.axis(c));
-                let degrees = match parse_typed(&self.typed) {
+                let axis = self
+                    .typing
+                    .constraint
+                    .map_or(-view.forward(), |c| self.axis(c));
+                let degrees = match self.typing.amount() {
                     Some(amount) => amount,
                     None => {
                         let d = pointer
@@ -244,9 +184,9 @@ impl JointModal {
                 skeleton::turn_posed(scene, &self.start, &self.ids, |_| turn);
             }
             JointKind::Move => {
-                let delta = match parse_typed(&self.typed) {
+                let delta = match self.typing.amount() {
                     Some(amount) => {
-                        let c = self.constraint.unwrap_or(Constraint {
+                        let c = self.typing.constraint.unwrap_or(Constraint {
                             axis: 0,
                             local: false,
                         });
@@ -265,22 +205,8 @@ impl JointModal {
         }
     }
 
-    /// X, Y or Z: the world axis, then the active joint's own, then free again.
-    fn constrain(&mut self, key: Key) {
-        let axis = match key {
-            Key::X => 0,
-            Key::Y => 1,
-            _ => 2,
-        };
-        self.constraint = match self.constraint {
-            Some(c) if c.axis == axis && !c.local => Some(Constraint { axis, local: true }),
-            Some(c) if c.axis == axis => None,
-            _ => Some(Constraint { axis, local: false }),
-        };
-    }
-
-    /// The turn in degrees the pointer made about `axis` around the pivot on screen
-    /// (counter-clockwise is positive about an axis pointing at the eye). Once per frame.
+    /// The turn in degrees the pointer made about `axis` around the pivot on screen, snapped
+    /// with `snapping`. Once per frame.
     fn pointer_turn(
         &mut self,
         view: &View,
@@ -288,17 +214,7 @@ impl JointModal {
         pointer: Vec2,
         snapping: bool,
     ) -> Option<f32> {
-        let centre = view.project(self.pivot)?;
-        if pointer.distance(centre) > 1.0 && self.last_pointer.distance(centre) > 1.0 {
-            self.turned += screen_angle(centre, self.last_pointer, pointer);
-        }
-        self.last_pointer = pointer;
-        let sign = if axis.dot(view.forward()) > 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
-        let degrees = (self.turned * sign).to_degrees();
+        let degrees = self.turn.step(view, self.pivot, axis, pointer)?;
         Some(if snapping {
             snap(degrees, ROTATE_STEP)
         } else {
@@ -309,7 +225,7 @@ impl JointModal {
     /// The world move the pointer made: along the constraint's axis, else in the view's plane
     /// through the pivot.
     fn pointer_move(&self, view: &View, pointer: Vec2, snapping: bool) -> Option<Vec3> {
-        let delta = match self.constraint {
+        let delta = match self.typing.constraint {
             Some(c) => {
                 let axis = self.axis(c);
                 let at = |p: Vec2| {

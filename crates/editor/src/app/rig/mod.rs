@@ -20,13 +20,13 @@ pub mod skeleton;
 
 use super::editor_state::EditorState;
 use super::pick::{PickPurpose, PickRequest, pick_now, pixel_at};
-use super::transform::Tool;
 use super::transform::math::View;
+use super::transform::{Outcome, Tool};
 use super::viewport::fit_width;
 use bones::Highlight;
 use eframe::egui::{self, Key, Modifiers};
 use glam::Vec2;
-use joint_modal::{JointKind, JointModal, JointOutcome};
+use joint_modal::{JointKind, JointModal};
 use sinew_core::deform::Deformer;
 use sinew_core::id::{DeformerId, JointId};
 use sinew_core::scene::Scene;
@@ -152,7 +152,7 @@ impl Rig {
             let Some((_, view)) = self.view else { return };
             let outcome = modal.update(ctx, &view, scene);
             state.notice = Some(modal.status());
-            if outcome != JointOutcome::Going {
+            if outcome != Outcome::Going {
                 self.modal = None;
                 state.notice = self.saved_notice.take().flatten();
                 self.swallow = ctx.input(|i| i.pointer.any_pressed());

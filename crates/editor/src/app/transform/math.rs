@@ -118,6 +118,42 @@ pub fn screen_angle(centre: Vec2, from: Vec2, to: Vec2) -> f32 {
     (-a.perp_dot(b)).atan2(a.dot(b))
 }
 
+/// Counts the turn a pointer makes about a point of the world as drawn, frame by frame, so that
+/// it goes on past half a turn (the gizmo's rings and R, of brushes and of joints).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TurnCounter {
+    last: Vec2,
+    /// The screen angle turned so far (radians, counter-clockwise).
+    turned: f32,
+}
+
+impl TurnCounter {
+    /// A count from the pointer at `pointer`.
+    pub fn new(pointer: Vec2) -> Self {
+        Self {
+            last: pointer,
+            turned: 0.0,
+        }
+    }
+
+    /// The turn in degrees the pointer made since [`TurnCounter::new`] about the world `axis`
+    /// around `pivot` on screen: counter-clockwise on screen is positive about an axis that
+    /// points at the eye. Call once per frame; `None` while the pivot is behind the eye.
+    pub fn step(&mut self, view: &View, pivot: Vec3, axis: Vec3, pointer: Vec2) -> Option<f32> {
+        let centre = view.project(pivot)?;
+        if pointer.distance(centre) > 1.0 && self.last.distance(centre) > 1.0 {
+            self.turned += screen_angle(centre, self.last, pointer);
+        }
+        self.last = pointer;
+        let sign = if axis.dot(view.forward()) > 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        Some((self.turned * sign).to_degrees())
+    }
+}
+
 /// `value` rounded to the nearest multiple of `step`.
 pub fn snap(value: f32, step: f32) -> f32 {
     (value / step).round() * step

@@ -17,7 +17,7 @@ mod session;
 
 pub use gizmo::ARROW_POINTS;
 pub(crate) use gizmo::{Gizmo, Handle};
-pub(crate) use modal::{digit, parse_typed};
+pub(crate) use modal::{Outcome, Typing};
 pub use session::{Constraint, Kind, MOVE_STEP, ROTATE_STEP, SCALE_STEP};
 
 use super::brush_path::BrushPath;
@@ -27,7 +27,7 @@ use super::viewport::fit_width;
 use eframe::egui;
 use glam::{Vec2, Vec3};
 use math::View;
-use modal::{Modal, Outcome};
+use modal::Modal;
 use session::Session;
 use sinew_core::scene::Scene;
 

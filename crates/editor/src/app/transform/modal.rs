@@ -26,9 +26,7 @@ pub enum Outcome {
 pub struct Modal {
     kind: Kind,
     session: Session,
-    constraint: Option<Constraint>,
-    /// The amount typed so far, as typed.
-    typed: String,
+    typing: Typing,
     /// The project when it began, put back on cancel.
     start_scene: Scene,
     /// The amount shown, from the pointer when nothing is typed.
@@ -43,7 +41,7 @@ pub const KEYS: [(Key, Kind); 3] = [
 ];
 
 /// The amount `typed` stands for; `None` while it holds no digit.
-pub(crate) fn parse_typed(typed: &str) -> Option<f32> {
+fn parse_typed(typed: &str) -> Option<f32> {
     let (sign, digits) = match typed.strip_prefix('-') {
         Some(rest) => (-1.0, rest),
         None => (1.0, typed),
@@ -55,7 +53,7 @@ pub(crate) fn parse_typed(typed: &str) -> Option<f32> {
 }
 
 /// The digit a key types.
-pub(crate) fn digit(key: Key) -> Option<char> {
+fn digit(key: Key) -> Option<char> {
     const DIGITS: [Key; 10] = [
         Key::Num0,
         Key::Num1,
@@ -78,8 +76,7 @@ impl Modal {
         Self {
             kind,
             session,
-            constraint: None,
-            typed: String::new(),
+            typing: Typing::default(),
             start_scene: scene.clone(),
             shown: String::new(),
         }
@@ -88,9 +85,10 @@ impl Modal {
     /// What the status bar shows, e.g. "Move X 0.5".
     pub fn status(&self) -> String {
         let mut text = self.kind.name().to_owned();
-        let constraint = match (self.kind, self.constraint) {
+        let typed = &self.typing.typed;
+        let constraint = match (self.kind, self.typing.constraint) {
             (Kind::Scale, _) => None,
-            (Kind::Move, None) if !self.typed.is_empty() => Some(super::session::GLOBAL_X),
+            (Kind::Move, None) if !typed.is_empty() => Some(super::session::GLOBAL_X),
             (_, c) => c,
         };
         if let Some(c) = constraint {
@@ -98,17 +96,51 @@ impl Modal {
             text.push_str(&c.label());
         }
         text.push(' ');
-        if self.typed.is_empty() {
-            text.push_str(&self.shown);
-        } else {
-            text.push_str(&self.typed);
-        }
+        text.push_str(if typed.is_empty() { &self.shown } else { typed });
         text
     }
 
     /// Steps the transform by this frame's keys and pointer, taking every key event, and
     /// applies it to `scene`.
     pub fn update(&mut self, ctx: &egui::Context, view: &View, scene: &mut Scene) -> Outcome {
+        let (outcome, pointer, snapping) = self.typing.step(ctx);
+        if outcome == Outcome::Cancelled {
+            *scene = self.start_scene.clone();
+            return outcome;
+        }
+        let constraint = self.typing.constraint;
+        let change = match self.typing.amount() {
+            Some(amount) => Some(self.session.typed(self.kind, constraint, view, amount)),
+            None => pointer.and_then(|p| {
+                let (t, shown) = self
+                    .session
+                    .follow(self.kind, constraint, view, p, snapping)?;
+                self.shown = shown;
+                Some(t)
+            }),
+        };
+        // Without an amount yet (an axis pointing at the eye), the brushes stay where they began.
+        self.session.apply(scene, change.unwrap_or(Change::None));
+        outcome
+    }
+}
+
+/// What a keyboard transform has been given so far: the axis it is held to and the amount typed.
+/// Shared by the brushes' transforms and the joints' (`rig`).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Typing {
+    /// The axis it is held to (X, Y or Z: the world's axis, again the own axis, then free).
+    pub constraint: Option<Constraint>,
+    /// The amount typed so far, as typed.
+    pub typed: String,
+}
+
+impl Typing {
+    /// Takes every key event of this frame from egui (no shortcut or text field sees them) and
+    /// steps the axis and the typed amount by them: how the transform stands after them (Enter
+    /// or a left click confirms, Escape or a right click cancels), the pointer and whether Ctrl
+    /// (snapping) is held.
+    pub(crate) fn step(&mut self, ctx: &egui::Context) -> (Outcome, Option<Vec2>, bool) {
         let (keys, confirm_click, cancel_click, snapping, pointer) = ctx.input_mut(|i| {
             let mut keys = Vec::new();
             i.events.retain(|e| match e {
@@ -157,30 +189,15 @@ impl Modal {
                 break;
             }
         }
-        if outcome == Outcome::Cancelled {
-            *scene = self.start_scene.clone();
-            return outcome;
-        }
-        let change = match parse_typed(&self.typed) {
-            Some(amount) => Some(self.session.typed(self.kind, self.constraint, view, amount)),
-            None => pointer.and_then(|p| {
-                let (t, shown) = self.session.follow(
-                    self.kind,
-                    self.constraint,
-                    view,
-                    Vec2::new(p.x, p.y),
-                    snapping,
-                )?;
-                self.shown = shown;
-                Some(t)
-            }),
-        };
-        // Without an amount yet (an axis pointing at the eye), the brushes stay where they began.
-        self.session.apply(scene, change.unwrap_or(Change::None));
-        outcome
+        (outcome, pointer.map(|p| Vec2::new(p.x, p.y)), snapping)
     }
 
-    /// X, Y or Z pressed: the world axis, then the brush's own, then free again.
+    /// The amount typed; `None` while it holds no digit.
+    pub(crate) fn amount(&self) -> Option<f32> {
+        parse_typed(&self.typed)
+    }
+
+    /// X, Y or Z pressed: the world axis, then the own axis, then free again.
     fn constrain(&mut self, key: Key) {
         let axis = match key {
             Key::X => 0,

@@ -4,7 +4,7 @@
 //! frame, so a move by a world vector moves them by that vector in the world.
 
 use super::math::{
-    ParentFrame, View, closest_on_axis, moved, ray_plane, rotated, scaled, screen_angle, snap,
+    ParentFrame, TurnCounter, View, closest_on_axis, moved, ray_plane, rotated, scaled, snap,
     world_pose,
 };
 use crate::app::brush_path::{BrushPath, brush, brush_mut, outermost};
@@ -212,9 +212,8 @@ pub struct Session {
     pub rotation: Mat3,
     /// The pointer when the session began.
     pub start_pointer: Vec2,
-    last_pointer: Vec2,
-    /// The screen angle turned so far (radians, counter-clockwise), across half turns.
-    turned: f32,
+    /// The pointer's turn about the pivot so far.
+    turn: TurnCounter,
 }
 
 impl Session {
@@ -236,8 +235,7 @@ impl Session {
             items,
             rotation,
             start_pointer: pointer,
-            last_pointer: pointer,
-            turned: 0.0,
+            turn: TurnCounter::new(pointer),
         })
     }
 
@@ -303,17 +301,7 @@ impl Session {
         pointer: Vec2,
         snapping: bool,
     ) -> Option<f32> {
-        let centre = view.project(self.origin)?;
-        if pointer.distance(centre) > 1.0 && self.last_pointer.distance(centre) > 1.0 {
-            self.turned += screen_angle(centre, self.last_pointer, pointer);
-        }
-        self.last_pointer = pointer;
-        let sign = if axis.dot(view.forward()) > 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
-        let degrees = (self.turned * sign).to_degrees();
+        let degrees = self.turn.step(view, self.origin, axis, pointer)?;
         Some(if snapping {
             snap(degrees, ROTATE_STEP)
         } else {
