@@ -1,6 +1,7 @@
 //! Builds the hull of a program: samples S on a padded grid, offsets it by δ, extracts {S = δ}.
 
 use super::HullMesh;
+use super::budget::{MAX_BUILD_WORK, MAX_HULL_TRIANGLES, count, point_cost};
 use super::grid::Grid;
 use super::tetra;
 use crate::ir::Program;
@@ -84,7 +85,50 @@ pub enum HullError {
         /// Cells per axis the grid would need.
         cells: UVec3,
     },
+    /// Sampling the grid would take more than [`MAX_BUILD_WORK`] point evaluations ×
+    /// instructions (checked before the grid is allocated).
+    #[error(
+        "hull: {} grid points × {cost} instructions a point is {} evaluations, more than the \
+         build budget of {} (about 10 s); {LOWER_RESOLUTION}, now {resolution}, or use fewer \
+         brushes",
+        count(*.points), count(.points.saturating_mul(*.cost)), count(MAX_BUILD_WORK)
+    )]
+    WorkTooLarge {
+        /// Grid points the build would sample.
+        points: u64,
+        /// Cost of one point ([`super::point_cost`]).
+        cost: u64,
+        /// The grid resolution asked for.
+        resolution: u32,
+    },
+    /// The extracted surface passed [`MAX_HULL_TRIANGLES`] (extraction stopped there).
+    #[error(
+        "hull: the surface at resolution {resolution} has more than {} triangles, the hull and \
+         mesh budget; {LOWER_RESOLUTION}, now {resolution}, or the repeat counts",
+        count(MAX_HULL_TRIANGLES as u64)
+    )]
+    TooManyTriangles {
+        /// The grid resolution asked for.
+        resolution: u32,
+    },
+    /// Subdividing the hull for the view would pass [`super::MAX_SUBDIVIDED_TRIANGLES`] (the
+    /// round that would is not made).
+    #[error(
+        "hull: subdividing for the view would make {} triangles, more than the budget of {}; \
+         lower --subdiv-levels (now {levels}), raise --subdiv-px, or lower the hull resolution",
+        count(*.triangles), count(super::MAX_SUBDIVIDED_TRIANGLES as u64)
+    )]
+    SubdivisionTooLarge {
+        /// Triangles the next round of splitting would make.
+        triangles: u64,
+        /// The subdivision levels asked for.
+        levels: u32,
+    },
 }
+
+/// What to lower when a hull or mesh is over its budget, for the budget errors.
+const LOWER_RESOLUTION: &str = "lower the grid resolution (render.hull_resolution or --hull-res; \
+     --mesh-res for --method mesh)";
 
 /// Asked during a hull build whether to give up: true once the build is no longer wanted.
 pub type Cancelled<'a> = &'a (dyn Fn() -> bool + Sync);
@@ -137,7 +181,7 @@ pub fn build_hull_cancellable(
 
     let cell = longest / settings.resolution as f32;
     let offset = lipschitz * cell * 3f32.sqrt() * (1.0 + settings.margin);
-    extract_level_set(program, cell, offset, cancelled)
+    extract_level_set(program, settings.resolution, cell, offset, cancelled)
 }
 
 /// Extracts the level set {S = `offset`} of `program` by marching tetrahedra on a cubic grid of
@@ -186,12 +230,20 @@ pub fn extract_isosurface_cancellable(
     if !offset.is_finite() {
         return Err(HullError::Offset(offset));
     }
-    extract_level_set(program, longest / resolution as f32, offset, cancelled)
+    extract_level_set(
+        program,
+        resolution,
+        longest / resolution as f32,
+        offset,
+        cancelled,
+    )
 }
 
-/// The shared body of [`build_hull`] and [`extract_isosurface`], with validated inputs.
+/// The shared body of [`build_hull`] and [`extract_isosurface`], with validated inputs;
+/// `resolution` (cells along the longest side) only names the setting in budget errors.
 fn extract_level_set(
     program: &Program,
+    resolution: u32,
     cell: f32,
     offset: f32,
     cancelled: Cancelled<'_>,
@@ -206,6 +258,15 @@ fn extract_level_set(
             offset,
             cell,
             cells: cells_f.min(glam::Vec3::splat(u32::MAX as f32)).as_uvec3(),
+        });
+    }
+    let points = (vertices.x * vertices.y * vertices.z) as u64;
+    let cost = point_cost(program);
+    if points.saturating_mul(cost) > MAX_BUILD_WORK {
+        return Err(HullError::WorkTooLarge {
+            points,
+            cost,
+            resolution,
         });
     }
     let cells = cells_f.as_uvec3().max(UVec3::ONE);
@@ -240,7 +301,9 @@ fn extract_level_set(
         }
     }
 
-    let (undeformed, triangles) = tetra::extract(&grid);
+    let (undeformed, triangles) = tetra::extract(&grid, MAX_HULL_TRIANGLES)
+        .ok_or(HullError::TooManyTriangles { resolution })?;
+    drop(grid);
     Ok(HullMesh {
         deformed: undeformed.clone(),
         undeformed,

@@ -24,6 +24,7 @@
 //! assert!(intervals[0].start < 4.0 && intervals[0].end > 6.0);
 //! ```
 
+mod budget;
 mod build;
 mod bvh;
 mod grid;
@@ -34,6 +35,7 @@ mod tetra;
 #[cfg(test)]
 pub(crate) mod tests;
 
+pub use budget::{MAX_BUILD_WORK, MAX_HULL_TRIANGLES, MAX_SUBDIVIDED_TRIANGLES, point_cost};
 pub use build::{
     Cancelled, HullError, HullSettings, MAX_GRID_VERTICES, MAX_HULL_RESOLUTION, build_hull,
     build_hull_cancellable, extract_isosurface, extract_isosurface_cancellable,

@@ -18,6 +18,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::HullMesh;
+use super::budget::MAX_SUBDIVIDED_TRIANGLES;
 use crate::camera::Camera;
 use crate::deform::Deform;
 
@@ -86,6 +87,11 @@ pub struct SubdivisionReport {
     pub levels_used: u32,
     /// Whether splitting stopped at `max_level` with errors still above the threshold.
     pub max_level_reached: bool,
+    /// Triangles the round of splitting that was not made would have given, when it would
+    /// have passed [`MAX_SUBDIVIDED_TRIANGLES`], or the input's count when the input already
+    /// did (then nothing was measured and the errors are NaN); `None` when subdivision stayed
+    /// within the budget.
+    pub over_budget: Option<usize>,
     /// Largest linearization error of the input mesh (world units), at edge midpoints and
     /// centroids.
     pub max_error_before: f32,
@@ -127,7 +133,9 @@ pub fn linearization_error<D: Deform + ?Sized>(
 /// marked, and a centroid over it marks all three edges of its triangle. Every triangle then
 /// splits by its marked edges (one → 2 triangles, two → 3, three → 4, keeping the winding) with
 /// one new vertex per marked edge, undeformed at the midpoint and deformed to `D` of it. Rounds
-/// stop when nothing is marked or after `max_level`.
+/// stop when nothing is marked, after `max_level`, or before a round that would make more than
+/// [`MAX_SUBDIVIDED_TRIANGLES`]; an input over it is returned unsplit (both reported in
+/// [`SubdivisionReport::over_budget`]).
 ///
 /// The output's `deformed` positions are always `D(undeformed)`, whatever the input's were.
 pub fn subdivide(
@@ -144,12 +152,33 @@ pub fn subdivide(
     let triangles_before = mesh.triangle_count();
 
     let mut level = 0;
+    if triangles_before > MAX_SUBDIVIDED_TRIANGLES {
+        // Not even measured: measuring alone takes about 150 bytes a triangle.
+        let report = SubdivisionReport {
+            triangles_before,
+            triangles_after: triangles_before,
+            levels_used: 0,
+            max_level_reached: false,
+            over_budget: Some(triangles_before),
+            max_error_before: f32::NAN,
+            max_error_px_before: f32::NAN,
+            max_error_after: f32::NAN,
+            max_error_px_after: f32::NAN,
+        };
+        return (mesh, report);
+    }
     let mut measured = measure(&mesh, deform, criterion);
     let before = (measured.max_error, measured.max_error_px);
     let mut max_level_reached = false;
+    let mut over_budget = None;
     while measured.any_marked() {
         if level >= criterion.max_level {
             max_level_reached = true;
+            break;
+        }
+        let after = triangles_after_split(&measured);
+        if after > MAX_SUBDIVIDED_TRIANGLES {
+            over_budget = Some(after);
             break;
         }
         split(&mut mesh, &measured);
@@ -162,6 +191,7 @@ pub fn subdivide(
         triangles_after: mesh.triangle_count(),
         levels_used: level,
         max_level_reached,
+        over_budget,
         max_error_before: before.0,
         max_error_px_before: before.1,
         max_error_after: measured.max_error,
@@ -266,6 +296,16 @@ fn measure(
         max_error,
         max_error_px,
     }
+}
+
+/// How many triangles [`split`] would make: each triangle becomes one more than its marked
+/// edges.
+fn triangles_after_split(measured: &Measurement) -> usize {
+    measured
+        .triangle_edges
+        .iter()
+        .map(|t| 1 + t.iter().filter(|&&e| measured.marked[e as usize]).count())
+        .sum()
 }
 
 /// Splits every triangle of `mesh` along the edges `measured` marks.

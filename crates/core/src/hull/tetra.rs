@@ -29,8 +29,9 @@ pub(super) const KUHN_TETS: [[u8; 4]; 6] = [
 /// values are inside.
 ///
 /// Values must be nonzero: the caller pushes them away from zero so no surface vertex lands on a
-/// grid vertex, which would make triangles degenerate.
-pub(super) fn extract(grid: &Grid) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+/// grid vertex, which would make triangles degenerate. `None` as soon as the surface has more
+/// than `max_triangles` triangles: extraction stops there, so the memory it took stays bounded.
+pub(super) fn extract(grid: &Grid, max_triangles: usize) -> Option<(Vec<Vec3>, Vec<[u32; 3]>)> {
     let mut out = Extractor {
         grid,
         vertices: Vec::new(),
@@ -43,9 +44,14 @@ pub(super) fn extract(grid: &Grid) -> (Vec<Vec3>, Vec<[u32; 3]>) {
             for x in 0..cells.x {
                 out.cube(UVec3::new(x, y, z));
             }
+            // A cube adds at most 12 triangles, so checking once a row passes the cap by at
+            // most a row's worth.
+            if out.triangles.len() > max_triangles {
+                return None;
+            }
         }
     }
-    (out.vertices, out.triangles)
+    Some((out.vertices, out.triangles))
 }
 
 struct Extractor<'a> {

@@ -234,13 +234,7 @@ impl HullStages {
         });
         let for_view = cached(&mut self.for_view, view_key, || {
             self.builds.subdivided += 1;
-            Ok(subdivide_for_view(
-                &deformed.hull,
-                &scene.stack,
-                &view.camera,
-                (w, h),
-                curve,
-            ))
+            subdivide_for_view(&deformed.hull, &scene.stack, &view.camera, (w, h), curve)
         })?;
         Ok((for_view.hull, before))
     }

@@ -308,25 +308,29 @@ pub fn undeformed_curved_hull(
 
 /// `hull` (deformed by `stack`) subdivided where its linearization error exceeds
 /// `curve.subdivision_px` pixels of a `size` image seen by `camera`; a copy when subdivision is
-/// off.
+/// off. [`HullError::SubdivisionTooLarge`] when it would pass
+/// [`crate::hull::MAX_SUBDIVIDED_TRIANGLES`].
 pub fn subdivide_for_view(
     hull: &crate::hull::HullMesh,
     stack: &DeformerStack,
     camera: &Camera,
     size: (u32, u32),
     curve: &CurveOptions,
-) -> crate::hull::HullMesh {
+) -> Result<crate::hull::HullMesh, HullError> {
     if !curve.subdivides() {
-        return hull.clone();
+        return Ok(hull.clone());
     }
-    let criterion = SubdivisionCriterion::for_camera(
-        camera,
-        size.0,
-        size.1,
-        curve.subdivision_px,
-        curve.subdivision_levels.min(MAX_SUBDIVISION_LEVELS),
-    );
-    subdivide(hull, stack, &criterion).0
+    let levels = curve.subdivision_levels.min(MAX_SUBDIVISION_LEVELS);
+    let criterion =
+        SubdivisionCriterion::for_camera(camera, size.0, size.1, curve.subdivision_px, levels);
+    let (mesh, report) = subdivide(hull, stack, &criterion);
+    match report.over_budget {
+        Some(triangles) => Err(HullError::SubdivisionTooLarge {
+            triangles: triangles as u64,
+            levels,
+        }),
+        None => Ok(mesh),
+    }
 }
 
 /// The undeformed hull of volume mode: the hull of `program`, grown where needed so it holds the
