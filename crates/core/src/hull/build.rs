@@ -128,7 +128,7 @@ pub enum HullError {
 
 /// What to lower when a hull or mesh is over its budget, for the budget errors.
 const LOWER_RESOLUTION: &str = "lower the grid resolution (render.hull_resolution or --hull-res; \
-     --mesh-res for --method mesh)";
+     --mesh-res for --method mesh; --resolution for export-mesh)";
 
 /// Asked during a hull build whether to give up: true once the build is no longer wanted.
 pub type Cancelled<'a> = &'a (dyn Fn() -> bool + Sync);
