@@ -1,8 +1,8 @@
 //! `sinew render --depth` against closed-form ray intersections for a sphere and a rotated box.
 //!
-//! Tolerance: the tracer stops once its safe step is below ε = hit_threshold · pixel_angle · t,
-//! so the hit lies within ε of the surface, which along a ray meeting the surface at angle θ to
-//! its normal is at most ε / cos θ in depth. Pixels whose ray grazes (cos θ < 0.05) are skipped,
+//! Tolerance (loose, from before hit refinement; `default_accuracy.rs` holds the tracer to the
+//! strict bar): the tracer's hit lies within ε = hit_threshold · pixel_angle · t of the surface,
+//! which along a ray meeting the surface at angle θ to its normal is at most ε / cos θ in depth. Pixels whose ray grazes (cos θ < 0.05) are skipped,
 //! and a hit/miss disagreement is allowed only on the silhouette (one of the 8 neighbours has the
 //! other closed-form answer): a ray that passes within ε (half a pixel footprint) of the surface
 //! counts as a hit.

@@ -6,6 +6,7 @@ pub mod ground_truth;
 pub mod mesh;
 pub mod method;
 pub mod nlst;
+pub mod refine;
 pub mod render;
 pub mod shade;
 pub mod sphere;

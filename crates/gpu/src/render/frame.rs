@@ -13,6 +13,7 @@ use sinew_core::live::Viewport;
 use sinew_core::scene::{Light, RenderSettings};
 use sinew_core::trace::method::Method;
 use sinew_core::trace::nlst::NlstSettings;
+use sinew_core::trace::refine;
 use sinew_core::trace::volume::VolumeSettings;
 
 use super::programs::PackedPrograms;
@@ -80,12 +81,19 @@ impl KernelMethod {
 }
 
 /// The WGSL constants `METHOD_*`, generated from the kernel method table (one constant per GPU
-/// method, numbered in table order).
+/// method, numbered in table order), and the hit refinement's constants.
 pub fn method_prelude() -> String {
     let mut out = String::from("// Generated from KernelMethod::NAMES; do not edit.\n");
     for (index, name) in KernelMethod::NAMES.iter().enumerate() {
         out.push_str(&format!("const METHOD_{name}: u32 = {index}u;\n"));
     }
+    // The hit refinement's constants (`sinew_core::trace::refine`).
+    out.push_str(&format!(
+        "const REFINE_TOLERANCE: f32 = {:?};\nconst SECANT_REACH: f32 = {:?};\nconst MAX_REFINE_STEPS: u32 = {}u;\n",
+        refine::REFINE_TOLERANCE,
+        refine::SECANT_REACH,
+        refine::MAX_REFINE_STEPS
+    ));
     out
 }
 

@@ -280,6 +280,90 @@ fn invert(goal: vec3<f32>, guess: vec3<f32>) -> Inverse {
     return Inverse(false, point);
 }
 
+// ---- hit refinement (`sinew_core::trace::refine`; REFINE_TOLERANCE, SECANT_REACH and
+// MAX_REFINE_STEPS come from the generated prelude) ----
+
+// `refine::slope`: (d_prev − d)/σ, at most 1, where the value fell over the last step; else −1.
+fn refine_slope(d: f32, d_prev: f32, sigma: f32, have_prev: bool) -> f32 {
+    if have_prev && sigma > 0.0 && d_prev > d {
+        return min((d_prev - d) / sigma, 1.0);
+    }
+    return -1.0;
+}
+
+// `refine::step_length`.
+fn step_length(d: f32, d_prev: f32, sigma: f32, have_prev: bool, near: f32, scaled: f32) -> f32 {
+    let g = refine_slope(d, d_prev, sigma, have_prev);
+    if g > 0.0 {
+        let landing = d / g;
+        if landing <= d + SECANT_REACH * near {
+            return landing;
+        }
+    }
+    if d < near {
+        return d + near;
+    }
+    return scaled;
+}
+
+// `refine::remaining`; negative where the sample is not the hit.
+fn remaining(d: f32, d_prev: f32, sigma: f32, have_prev: bool, tol: f32) -> f32 {
+    let g = refine_slope(d, d_prev, sigma, have_prev);
+    if g > 0.0 {
+        if d <= tol * g {
+            return d / g;
+        }
+        return -1.0;
+    }
+    if d <= tol {
+        return 0.0;
+    }
+    return -1.0;
+}
+
+// `refine::Bracket`.
+struct Bracket {
+    a: f32,
+    da: f32,
+    b: f32,
+    db: f32,
+    side: i32,
+    steps: u32,
+}
+
+fn bracket_next(br: Bracket) -> f32 {
+    let s = br.a + (br.b - br.a) * (br.da / (br.da - br.db));
+    if s > br.a && s < br.b {
+        return s;
+    }
+    return 0.5 * (br.a + br.b);
+}
+
+// `Bracket::update`: true where the sample replaced the outside end.
+fn bracket_update(br: ptr<function, Bracket>, s: f32, d: f32) -> bool {
+    (*br).steps += 1u;
+    if d > 0.0 {
+        (*br).a = s;
+        (*br).da = d;
+        if (*br).side == 1 {
+            (*br).db *= 0.5;
+        }
+        (*br).side = 1;
+        return true;
+    }
+    (*br).b = s;
+    (*br).db = d;
+    if (*br).side == -1 {
+        (*br).da *= 0.5;
+    }
+    (*br).side = -1;
+    return false;
+}
+
+fn bracket_done(br: Bracket, tol: f32) -> bool {
+    return br.b - br.a <= tol || br.steps >= MAX_REFINE_STEPS;
+}
+
 struct Trace {
     t: f32,
     x_hat: vec3<f32>,
@@ -289,9 +373,12 @@ struct Trace {
 }
 
 // `nlst_trace` (method nlst) or `naive_trace` (method naive) of the stretch [t_start, t_end] of
-// the ray from `start` (≈ D⁻¹ of the ray's point at t_start). The Newton start refinement and
-// the drift correction share one call of `newton`: the correction after step k runs at the top
-// of iteration k + 1, before S is evaluated there, which is where the CPU's takes effect.
+// the ray from `start` (≈ D⁻¹ of the ray's point at t_start), with the hit refinement of
+// `sinew_core::trace::refine`. The Newton start refinement and the drift correction share one
+// call of `newton`: the correction after step k runs at the top of iteration k + 1, before S is
+// evaluated there, which is where the CPU's takes effect. Every integration (a step, or a
+// bracketed re-integration of the step that crossed) runs through one block from the state
+// `from_*`.
 fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, start: vec3<f32>) -> Trace {
     let lipschitz = frame.trace.x;
     let hit_per_distance = frame.trace.y;
@@ -299,12 +386,35 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
     var x = start;
     var t = t_start;
     let naive = frame.flags.w == METHOD_NAIVE;
+    var step_scale = 1.0;
+    if naive {
+        step_scale = frame.integrator.z;
+    }
     var have_k1 = false;
     var k1 = Velocity(false, vec3<f32>(0.0), 0.0);
     var h_last = infinity();
     var d_last = 0.0;
+    // Whether the last iteration took a step (not a bracketed re-integration): the drift
+    // correction follows only those.
+    var stepped = false;
+    // The last step's start (`StepStart`) and the σ it covered.
+    var have_prev = false;
+    var from_x = vec3<f32>(0.0);
+    var from_t = 0.0;
+    var from_k = Velocity(false, vec3<f32>(0.0), 0.0);
+    var from_limit = 0.0;
+    var from_d = 0.0;
+    var covered = 0.0;
+    // The bracket once a step has crossed: its σ here, the outside end's state, and the length
+    // of the step it refines.
+    var in_bracket = false;
+    var br = Bracket(0.0, 0.0, 0.0, 0.0, 0, 0u);
+    var sigma_here = 0.0;
+    var xa = vec3<f32>(0.0);
+    var ta = 0.0;
+    var crossed = 0.0;
     for (var it = 0u; it < frame.size.z; it++) {
-        let refine = (it == 0u && frame.flags.y != 0u) || (it > 0u && frame.flags.z != 0u && !naive);
+        let refine = (it == 0u && frame.flags.y != 0u) || (stepped && frame.flags.z != 0u && !naive);
         if refine {
             var steps = 1u;
             if it == 0u {
@@ -322,42 +432,101 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
                 x = projected.x;
             }
         }
+        stepped = false;
         out.x_hat = x;
         out.t = t;
         let value = field_value(x, origin + dir * t);
         let d = value / lipschitz;
         d_last = d;
         out.sdf_evals += 1u;
-        if d < hit_per_distance * max(t, 1e-3) {
-            out.termination = TERM_HIT;
-            return out;
-        }
-        let t_limit = t + t_cap(value);
-        if !have_k1 {
-            out.deformer_evals += 1u;
-            k1 = velocity(x, dir);
-            if !k1.ok {
+        let near = hit_per_distance * max(t, 1e-3);
+        let tol = REFINE_TOLERANCE * near;
+        var sigma = 0.0;
+        var step = 0.0;
+        if in_bracket {
+            let tol_b = tol * min(1.0 / from_k.dt, 1.0);
+            if abs(d) <= tol_b {
+                out.termination = TERM_HIT;
+                return out;
+            }
+            if bracket_update(&br, sigma_here, d) {
+                xa = x;
+                ta = t;
+            }
+            if bracket_done(br, tol_b) {
+                out.x_hat = xa;
+                out.t = ta;
+                out.termination = TERM_HIT;
+                return out;
+            }
+            sigma_here = bracket_next(br);
+            sigma = sigma_here;
+            step = crossed;
+        } else if d < 0.0 {
+            // Past the surface after a step: bracket the crossing in σ of that step. A first
+            // sample inside is a hit where it is.
+            if !have_prev {
+                out.termination = TERM_HIT;
+                return out;
+            }
+            br = Bracket(0.0, from_d, covered, d, 0, 0u);
+            sigma_here = bracket_next(br);
+            in_bracket = true;
+            crossed = covered;
+            xa = from_x;
+            ta = from_t;
+            sigma = sigma_here;
+            step = crossed;
+        } else {
+            if !have_k1 {
+                out.deformer_evals += 1u;
+                k1 = velocity(x, dir);
+                have_k1 = k1.ok;
+            }
+            var tol_s = tol;
+            if have_k1 {
+                tol_s = tol * min(1.0 / k1.dt, 1.0);
+            }
+            let rest = remaining(d, from_d, covered, have_prev, tol_s);
+            if rest >= 0.0 {
+                // The hit, moved on to the secant's predicted crossing.
+                if have_k1 {
+                    out.x_hat = x + k1.u * rest;
+                    out.t = t + k1.dt * rest;
+                }
+                out.termination = TERM_HIT;
+                return out;
+            }
+            if !have_k1 {
                 out.termination = TERM_FOLD_OVER;
                 return out;
             }
+            sigma = step_length(d, from_d, covered, have_prev, near, step_scale * d);
+            step = sigma;
+            from_x = x;
+            from_t = t;
+            from_k = k1;
+            from_limit = t + t_cap(value);
+            from_d = d;
         }
-        if naive {
-            let sigma = min(frame.integrator.z * d, t_cap(value) / k1.dt);
-            x += k1.u * sigma;
-            t += k1.dt * sigma;
-            have_k1 = false;
-        } else if d < frame.integrator.y {
-            let sigma = min(d, (t_limit - t) / k1.dt);
-            x += k1.u * sigma;
-            t += k1.dt * sigma;
+        // `integrate` from the step start over σ ∈ [0, sigma].
+        x = from_x;
+        t = from_t;
+        k1 = from_k;
+        let t_limit = from_limit;
+        var done = 0.0;
+        if naive || step < frame.integrator.y {
+            // One Euler step, shortened so t stays within the edits' advance.
+            done = min(sigma, (t_limit - t) / k1.dt);
+            x += k1.u * done;
+            t += k1.dt * done;
             have_k1 = false;
         } else {
-            let tol = max(frame.integrator.x * hit_per_distance * max(t, 1e-3), 1e-7);
-            var sigma = 0.0;
-            var h = min(h_last, d);
+            let rk_tol = max(frame.integrator.x * hit_per_distance * max(t, 1e-3), 1e-7);
+            var h = min(h_last, sigma);
             var substeps = 0u;
-            while sigma < d {
-                h = min(h, d - sigma);
+            while done < sigma {
+                h = min(h, sigma - done);
                 let last_try = substeps >= frame.flags.x;
                 substeps += 1u;
                 // The three stages k2, k3, k4 through one call of `velocity`.
@@ -396,12 +565,12 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
                 }
                 var factor = 5.0;
                 if err > 0.0 {
-                    factor = clamp(0.9 * pow(tol / err, 1.0 / 3.0), 0.2, 5.0);
+                    factor = clamp(0.9 * pow(rk_tol / err, 1.0 / 3.0), 0.2, 5.0);
                 }
-                if err <= tol || last_try {
+                if err <= rk_tol || last_try {
                     t = tn;
                     x = xn;
-                    sigma += h;
+                    done += h;
                     k1 = k4;
                     h_last = h;
                     if last_try || t >= t_limit - 1e-7 {
@@ -412,6 +581,12 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
             }
             have_k1 = true;
         }
+        if in_bracket {
+            continue;
+        }
+        have_prev = true;
+        covered = done;
+        stepped = true;
         if t > t_end {
             if frame.flags.z != 0u && !naive {
                 // The CPU corrects the drift before it reports the miss point.
@@ -553,16 +728,52 @@ fn hull_intervals(i: u32, j: u32) -> Intervals {
 }
 
 // The edits alone along the straight ray over [t_start, t_end] (`sphere_trace` of the gap
-// evaluator, whose input is ABSENT).
+// evaluator, whose input is ABSENT, with its hit refinement).
 fn trace_edits_gap(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32) -> Trace {
     var t = t_start;
     let lipschitz = frame.edits.y;
+    var have_prev = false;
+    var t_prev = 0.0;
+    var d_prev = 0.0;
+    var in_bracket = false;
+    var br = Bracket(0.0, 0.0, 0.0, 0.0, 0, 0u);
+    var base = 0.0;
     for (var i = 0u; i < frame.size.z; i++) {
         let p = origin + dir * t;
-        let step = eval_edits(p, ABSENT, vec3<f32>(0.0)).x / lipschitz;
-        if step < frame.trace.y * max(t, 1e-3) {
+        let d = eval_edits(p, ABSENT, vec3<f32>(0.0)).x / lipschitz;
+        let near = frame.trace.y * max(t, 1e-3);
+        let tol = REFINE_TOLERANCE * near;
+        if in_bracket {
+            if abs(d) <= tol {
+                return Trace(t, p, TERM_HIT, i + 1u, 0u);
+            }
+            bracket_update(&br, t - base, d);
+            if bracket_done(br, tol) {
+                let ta = base + br.a;
+                return Trace(ta, origin + dir * ta, TERM_HIT, i + 1u, 0u);
+            }
+            t = base + bracket_next(br);
+            continue;
+        }
+        if d < 0.0 {
+            if have_prev {
+                br = Bracket(0.0, d_prev, t - t_prev, d, 0, 0u);
+                base = t_prev;
+                t = t_prev + bracket_next(br);
+                in_bracket = true;
+                continue;
+            }
             return Trace(t, p, TERM_HIT, i + 1u, 0u);
         }
+        let rest = remaining(d, d_prev, t - t_prev, have_prev, tol);
+        if rest >= 0.0 {
+            let th = t + rest;
+            return Trace(th, origin + dir * th, TERM_HIT, i + 1u, 0u);
+        }
+        let step = step_length(d, d_prev, t - t_prev, have_prev, near, d);
+        t_prev = t;
+        d_prev = d;
+        have_prev = true;
         t += step;
         if t > t_end {
             return Trace(t_end, p, TERM_MISS, i + 1u, 0u);
@@ -688,13 +899,57 @@ fn trace_undeformed(@builtin(global_invocation_id) id: vec3<u32>) {
         write_hit(index, false, 0.0, vec3<f32>(0.0), TERM_MISS, 0u, 0u);
         return;
     }
+    // `sphere_trace` with its hit refinement.
     var t = iv.x;
+    var have_prev = false;
+    var t_prev = 0.0;
+    var d_prev = 0.0;
+    var in_bracket = false;
+    var br = Bracket(0.0, 0.0, 0.0, 0.0, 0, 0u);
+    var base = 0.0;
     for (var k = 0u; k < frame.size.z; k++) {
-        let step = base_distance(origin + dir * t) / frame.trace.x;
-        if step < frame.trace.y * max(t, 1e-3) {
-            write_hit(index, true, t, origin + dir * t, TERM_HIT, k + 1u, 0u);
+        let d = base_distance(origin + dir * t) / frame.trace.x;
+        let near = frame.trace.y * max(t, 1e-3);
+        let tol = REFINE_TOLERANCE * near;
+        var hit = false;
+        var t_hit = t;
+        if in_bracket {
+            if abs(d) <= tol {
+                hit = true;
+            } else {
+                bracket_update(&br, t - base, d);
+                if bracket_done(br, tol) {
+                    hit = true;
+                    t_hit = base + br.a;
+                } else {
+                    t = base + bracket_next(br);
+                    continue;
+                }
+            }
+        } else if d < 0.0 {
+            if have_prev {
+                br = Bracket(0.0, d_prev, t - t_prev, d, 0, 0u);
+                base = t_prev;
+                t = t_prev + bracket_next(br);
+                in_bracket = true;
+                continue;
+            }
+            hit = true;
+        } else {
+            let rest = remaining(d, d_prev, t - t_prev, have_prev, tol);
+            if rest >= 0.0 {
+                hit = true;
+                t_hit = t + rest;
+            }
+        }
+        if hit {
+            write_hit(index, true, t_hit, origin + dir * t_hit, TERM_HIT, k + 1u, 0u);
             return;
         }
+        let step = step_length(d, d_prev, t - t_prev, have_prev, near, d);
+        t_prev = t;
+        d_prev = d;
+        have_prev = true;
         t += step;
         if t > t1 {
             write_hit(index, false, 0.0, vec3<f32>(0.0), TERM_MISS, k + 1u, 0u);

@@ -15,6 +15,7 @@ use super::{NlstResult, NlstSettings};
 use crate::deform::Deform;
 use crate::eval::Evaluator;
 use crate::image::Termination;
+use crate::trace::refine::{Bracket, REFINE_TOLERANCE, remaining, step_length};
 use crate::trace::sphere::TraceLimits;
 use glam::{Mat3, Vec3};
 
@@ -125,15 +126,132 @@ fn folded(mut out: NlstResult) -> NlstResult {
     out
 }
 
+/// How the curve is integrated over one sphere-tracing step.
+#[derive(Clone, Copy)]
+enum Integrator<'s> {
+    /// The hybrid integrator of [`nlst_trace`].
+    Hybrid(&'s NlstSettings),
+    /// One Euler step, the step scaled by `step_scale` away from the surface ([`naive_trace`]).
+    Euler { step_scale: f32 },
+}
+
+/// The state at the start of one sphere-tracing step, kept so that the hit refinement can
+/// re-integrate the step from there.
+#[derive(Clone, Copy)]
+struct StepStart {
+    x: Vec3,
+    t: f32,
+    /// The derivative at `x` (the first stage).
+    k1: (Vec3, f32),
+    /// Largest t the edits allow this step to reach.
+    t_limit: f32,
+    /// The safe step at `x`.
+    d: f32,
+}
+
+/// The end of one integration.
+struct Integrated {
+    x: Vec3,
+    t: f32,
+    /// The derivative at the end, where the integrator has it (FSAL).
+    k_end: Option<(Vec3, f32)>,
+    /// The σ covered.
+    covered: f32,
+}
+
+/// The state (x̂, t) integrated from `start` over σ ∈ [0, `sigma_target`] (less where the edits'
+/// t-limit ends the step first), by the hybrid's Euler step when `step` (the length of the
+/// sphere-tracing step this belongs to) is below its threshold, else its Runge–Kutta pair;
+/// `None` at a fold-over.
+fn integrate(
+    deform: &dyn Deform,
+    dir: Vec3,
+    start: &StepStart,
+    (sigma_target, step): (f32, f32),
+    integrator: Integrator<'_>,
+    rk_tol: f32,
+    (h_last, deformer_evals): (&mut f32, &mut u32),
+) -> Option<Integrated> {
+    let (mut x, mut t, t_limit) = (start.x, start.t, start.t_limit);
+    let k1 = start.k1;
+    let settings = match integrator {
+        Integrator::Hybrid(s) if step >= s.euler_below => s,
+        _ => {
+            // One Euler step, shortened so t stays within the edits' advance.
+            let sigma = sigma_target.min((t_limit - t) / k1.1);
+            return Some(Integrated {
+                x: x + k1.0 * sigma,
+                t: t + k1.1 * sigma,
+                k_end: None,
+                covered: sigma,
+            });
+        }
+    };
+    let mut sigma = 0.0;
+    let mut k1 = k1;
+    let mut h = h_last.min(sigma_target);
+    let mut substeps = 0;
+    while sigma < sigma_target {
+        h = h.min(sigma_target - sigma);
+        let last_try = substeps >= settings.max_substeps;
+        substeps += 1;
+        let x2 = x + k1.0 * (0.5 * h);
+        *deformer_evals += 1;
+        let k2 = velocity(deform, x2, dir)?;
+        let x3 = x + k2.0 * (0.75 * h);
+        *deformer_evals += 1;
+        let k3 = velocity(deform, x3, dir)?;
+        let xn = x + (k1.0 * (2.0 / 9.0) + k2.0 * (1.0 / 3.0) + k3.0 * (4.0 / 9.0)) * h;
+        *deformer_evals += 1;
+        let k4 = velocity(deform, xn, dir)?;
+        let err = ((k1.0 * (-5.0 / 72.0)
+            + k2.0 * (1.0 / 12.0)
+            + k3.0 * (1.0 / 9.0)
+            + k4.0 * (-1.0 / 8.0))
+            * h)
+            .length();
+        let tn = t + (k1.1 * (2.0 / 9.0) + k2.1 * (1.0 / 3.0) + k3.1 * (4.0 / 9.0)) * h;
+        if tn > t_limit && !last_try {
+            // Past the edits' safe advance: retry shorter, in proportion.
+            h *= 0.9 * ((t_limit - t) / (tn - t)).clamp(0.05, 1.0);
+            continue;
+        }
+        let factor = if err > 0.0 {
+            (0.9 * (rk_tol / err).powf(1.0 / 3.0)).clamp(0.2, 5.0)
+        } else {
+            5.0
+        };
+        if err <= rk_tol || last_try {
+            t = tn;
+            x = xn;
+            sigma += h;
+            k1 = k4;
+            *h_last = h;
+            if last_try || t >= t_limit - 1e-7 {
+                // Out of sub-steps, or at the edits' limit: end this step here.
+                break;
+            }
+        }
+        h *= factor;
+    }
+    Some(Integrated {
+        x,
+        t,
+        k_end: Some(k1),
+        covered: sigma,
+    })
+}
+
 /// Traces `ray` as a curve in undeformed space from `start_undeformed` (≈ D⁻¹ of the ray's point
 /// at `t_start`) through `field`.
 ///
-/// Each iteration evaluates the field once; the safe undeformed advance is `d = f/L`; the ray hits
-/// when `d < limits.hit_per_distance · t` (the rule of [`crate::trace::sphere::sphere_trace`]).
-/// Otherwise the state (x̂, t) is integrated over σ ∈ [0, d]: one Euler step when
-/// `d < settings.euler_below`, else the adaptive Bogacki–Shampine 3(2) pair with error control on
-/// x̂, each sub-step also kept within the edits' t-advance (see the module doc). The trace misses
-/// when t passes `t_end`.
+/// Each iteration evaluates the field once; the safe undeformed advance is `d = f/L`. Steps follow
+/// the hit refinement's rules ([`crate::trace::refine`]: secant steps near the surface, a hit
+/// within τ of the predicted crossing, a bracketed solve in σ of the step that crossed,
+/// re-integrating the step from its start with the same integrator). The state (x̂, t) is
+/// integrated over σ ∈ [0, step]: one Euler step when the step is below `settings.euler_below`,
+/// else the adaptive Bogacki–Shampine 3(2) pair with error control on x̂, each sub-step also kept
+/// within the edits' t-advance (see the module doc). The trace misses when t passes `t_end`.
 pub fn nlst_trace(
     field: &mut CurveField<'_, '_>,
     deform: &dyn Deform,
@@ -141,6 +259,58 @@ pub fn nlst_trace(
     start_undeformed: Vec3,
     limits: &TraceLimits,
     settings: &NlstSettings,
+) -> NlstResult {
+    trace_curve(
+        field,
+        deform,
+        ray,
+        start_undeformed,
+        limits,
+        Integrator::Hybrid(settings),
+        settings.newton_start,
+    )
+}
+
+/// The naive baseline (the paper's Fig. 5a, and 5b with `step_scale < 1`): one Euler step per
+/// evaluation, `x̂ ← x̂ + σ · v/|v|`, `t ← t + σ / |v|`, with σ = `step_scale · d` and `d = f/L`
+/// away from the surface, and the hit refinement's steps near it ([`crate::trace::refine`]). It
+/// leaves the true curve wherever the ray bends within a step. With `newton_start` the start
+/// point is refined as [`nlst_trace`] refines it, so a comparison isolates the integrator.
+pub fn naive_trace(
+    field: &mut CurveField<'_, '_>,
+    deform: &dyn Deform,
+    ray: &CurveRay,
+    start_undeformed: Vec3,
+    limits: &TraceLimits,
+    step_scale: f32,
+    newton_start: bool,
+) -> NlstResult {
+    trace_curve(
+        field,
+        deform,
+        ray,
+        start_undeformed,
+        limits,
+        Integrator::Euler { step_scale },
+        newton_start,
+    )
+}
+
+/// Undeformed arc length per unit depth, at most 1, for the derivative `k` = (v/|v|, 1/|v|): the
+/// hit refinement's tolerance τ is on depth, and σ advances t by dσ/|v|.
+fn sigma_per_t(k: (Vec3, f32)) -> f32 {
+    (1.0 / k.1).min(1.0)
+}
+
+/// The body of [`nlst_trace`] and [`naive_trace`].
+fn trace_curve(
+    field: &mut CurveField<'_, '_>,
+    deform: &dyn Deform,
+    ray: &CurveRay,
+    start_undeformed: Vec3,
+    limits: &TraceLimits,
+    integrator: Integrator<'_>,
+    newton_start: bool,
 ) -> NlstResult {
     let (origin, dir) = (ray.origin, ray.dir);
     let mut out = NlstResult {
@@ -153,100 +323,118 @@ pub fn nlst_trace(
     };
     let mut x = start_undeformed;
     let mut t = ray.t_start;
-    if settings.newton_start {
+    if newton_start {
         let (refined, evals) = newton(deform, x, origin + dir * t, 3);
         x = refined;
         out.deformer_evals += evals;
     }
+    let (step_scale, drift_correction) = match integrator {
+        Integrator::Hybrid(s) => (1.0, s.drift_correction),
+        Integrator::Euler { step_scale } => (step_scale, false),
+    };
     // f at the current x (first stage of the next step; FSAL for the Runge–Kutta pair).
     let mut f_here: Option<(Vec3, f32)> = None;
     // Last accepted Runge–Kutta sub-step length.
     let mut h_last = f32::INFINITY;
+    // The last step's start and the σ it covered; once a step has crossed the surface, the
+    // bracket in σ of that step, its σ here, and the state at its outside end.
+    let mut prev: Option<(StepStart, f32)> = None;
+    let mut bracket: Option<(Bracket, f32, Vec3, f32)> = None;
+    // The length of the step the bracket refines (it picks the integrator, as for that step).
+    let mut crossed = 0.0;
     for _ in 0..limits.max_iterations {
         out.x_hat = x;
         out.t = t;
         let value = field.value(x, origin + dir * t);
         let d = value / limits.lipschitz;
         out.sdf_evals += 1;
-        if d < limits.hit_per_distance * t.max(1e-3) {
-            out.termination = Termination::Hit;
-            return out;
-        }
-        let t_limit = t + field.t_cap(value);
-        let k1 = match f_here {
-            Some(k) => k,
-            None => {
-                out.deformer_evals += 1;
-                match velocity(deform, x, dir) {
-                    Some(k) => k,
-                    None => return folded(out),
+        let near = limits.hit_per_distance * t.max(1e-3);
+        let tol = REFINE_TOLERANCE * near;
+        let rk_tol = |t: f32| {
+            let settings = match integrator {
+                Integrator::Hybrid(s) => s.rk_tolerance,
+                Integrator::Euler { .. } => 0.0,
+            };
+            (settings * limits.hit_per_distance * t.max(1e-3)).max(1e-7)
+        };
+        // The σ to integrate to from `from` next.
+        let (from, sigma) = if let Some((b, sigma_here, xa, ta)) = bracket.as_mut() {
+            let from = prev.expect("a bracket follows a step").0;
+            let tol = tol * sigma_per_t(from.k1);
+            if d.abs() <= tol {
+                out.termination = Termination::Hit;
+                return out;
+            }
+            if b.update(*sigma_here, d) {
+                (*xa, *ta) = (x, t);
+            }
+            if b.done(tol) {
+                (out.x_hat, out.t) = (*xa, *ta);
+                out.termination = Termination::Hit;
+                return out;
+            }
+            *sigma_here = b.next();
+            (from, *sigma_here)
+        } else {
+            let prev_step = prev.map(|(p, sigma)| (p.d, sigma));
+            if d < 0.0 {
+                // Past the surface after a step: bracket the crossing in σ of that step. A first
+                // sample inside is a hit where it is.
+                let Some((from, sigma)) = prev else {
+                    out.termination = Termination::Hit;
+                    return out;
+                };
+                let b = Bracket::new(from.d, sigma, d);
+                let s = b.next();
+                crossed = sigma;
+                bracket = Some((b, s, from.x, from.t));
+                (from, s)
+            } else {
+                if f_here.is_none() {
+                    out.deformer_evals += 1;
+                    f_here = velocity(deform, x, dir);
                 }
+                // τ is a tolerance on depth t; σ advances t by dσ/|v|.
+                let tol = f_here.map_or(tol, |k| tol * sigma_per_t(k));
+                if let Some(rest) = remaining(d, prev_step, tol) {
+                    // The hit, moved on to the secant's predicted crossing.
+                    if let Some(k) = f_here {
+                        out.x_hat = x + k.0 * rest;
+                        out.t = t + k.1 * rest;
+                    }
+                    out.termination = Termination::Hit;
+                    return out;
+                }
+                let Some(k1) = f_here else {
+                    return folded(out);
+                };
+                let from = StepStart {
+                    x,
+                    t,
+                    k1,
+                    t_limit: t + field.t_cap(value),
+                    d,
+                };
+                (from, step_length(d, prev_step, near, step_scale * d))
             }
         };
-        if d < settings.euler_below {
-            // One Euler step, shortened so t stays within the edits' advance.
-            let sigma = d.min((t_limit - t) / k1.1);
-            x += k1.0 * sigma;
-            t += k1.1 * sigma;
-            f_here = None;
-        } else {
-            let tol = (settings.rk_tolerance * limits.hit_per_distance * t.max(1e-3)).max(1e-7);
-            let mut sigma = 0.0;
-            let mut k1 = k1;
-            let mut h = h_last.min(d);
-            let mut substeps = 0;
-            while sigma < d {
-                h = h.min(d - sigma);
-                let last_try = substeps >= settings.max_substeps;
-                substeps += 1;
-                let x2 = x + k1.0 * (0.5 * h);
-                out.deformer_evals += 1;
-                let Some(k2) = velocity(deform, x2, dir) else {
-                    return folded(out);
-                };
-                let x3 = x + k2.0 * (0.75 * h);
-                out.deformer_evals += 1;
-                let Some(k3) = velocity(deform, x3, dir) else {
-                    return folded(out);
-                };
-                let xn = x + (k1.0 * (2.0 / 9.0) + k2.0 * (1.0 / 3.0) + k3.0 * (4.0 / 9.0)) * h;
-                out.deformer_evals += 1;
-                let Some(k4) = velocity(deform, xn, dir) else {
-                    return folded(out);
-                };
-                let err = ((k1.0 * (-5.0 / 72.0)
-                    + k2.0 * (1.0 / 12.0)
-                    + k3.0 * (1.0 / 9.0)
-                    + k4.0 * (-1.0 / 8.0))
-                    * h)
-                    .length();
-                let tn = t + (k1.1 * (2.0 / 9.0) + k2.1 * (1.0 / 3.0) + k3.1 * (4.0 / 9.0)) * h;
-                if tn > t_limit && !last_try {
-                    // Past the edits' safe advance: retry shorter, in proportion.
-                    h *= 0.9 * ((t_limit - t) / (tn - t)).clamp(0.05, 1.0);
-                    continue;
-                }
-                let factor = if err > 0.0 {
-                    (0.9 * (tol / err).powf(1.0 / 3.0)).clamp(0.2, 5.0)
-                } else {
-                    5.0
-                };
-                if err <= tol || last_try {
-                    t = tn;
-                    x = xn;
-                    sigma += h;
-                    k1 = k4;
-                    h_last = h;
-                    if last_try || t >= t_limit - 1e-7 {
-                        // Out of sub-steps, or at the edits' limit: end this step here.
-                        break;
-                    }
-                }
-                h *= factor;
-            }
-            f_here = Some(k1);
+        let Some(end) = integrate(
+            deform,
+            dir,
+            &from,
+            (sigma, if bracket.is_some() { crossed } else { sigma }),
+            integrator,
+            rk_tol(from.t),
+            (&mut h_last, &mut out.deformer_evals),
+        ) else {
+            return folded(out);
+        };
+        (x, t, f_here) = (end.x, end.t, end.k_end);
+        if bracket.is_some() {
+            continue;
         }
-        if settings.drift_correction {
+        prev = Some((from, end.covered));
+        if drift_correction {
             // Newton projection back onto the straight ray: one step, kept only when small
             // against the step just taken (a large one would jump to another branch of D⁻¹).
             let (projected, evals) = newton(deform, x, origin + dir * t, 1);
@@ -267,59 +455,5 @@ pub fn nlst_trace(
     }
     out.x_hat = x;
     out.t = t;
-    out
-}
-
-/// The naive baseline (the paper's Fig. 5a, and 5b with `step_scale < 1`): one Euler step per
-/// evaluation, `x̂ ← x̂ + step_scale · d · v/|v|`, `t ← t + step_scale · d / |v|`, with `d = f/L`.
-/// It leaves the true curve wherever the ray bends within a step. With `newton_start` the start
-/// point is refined as [`nlst_trace`] refines it, so a comparison isolates the integrator.
-pub fn naive_trace(
-    field: &mut CurveField<'_, '_>,
-    deform: &dyn Deform,
-    ray: &CurveRay,
-    start_undeformed: Vec3,
-    limits: &TraceLimits,
-    step_scale: f32,
-    newton_start: bool,
-) -> NlstResult {
-    let (origin, dir) = (ray.origin, ray.dir);
-    let mut out = NlstResult {
-        t: ray.t_start,
-        x_hat: start_undeformed,
-        termination: Termination::MaxIterations,
-        sdf_evals: 0,
-        deformer_evals: 0,
-        fold_over: false,
-    };
-    let (mut x, mut t) = (start_undeformed, ray.t_start);
-    if newton_start {
-        let (refined, evals) = newton(deform, x, origin + dir * t, 3);
-        x = refined;
-        out.deformer_evals += evals;
-    }
-    for _ in 0..limits.max_iterations {
-        out.x_hat = x;
-        out.t = t;
-        let value = field.value(x, origin + dir * t);
-        let d = value / limits.lipschitz;
-        out.sdf_evals += 1;
-        if d < limits.hit_per_distance * t.max(1e-3) {
-            out.termination = Termination::Hit;
-            return out;
-        }
-        out.deformer_evals += 1;
-        let Some((u, dt)) = velocity(deform, x, dir) else {
-            return folded(out);
-        };
-        let sigma = (step_scale * d).min(field.t_cap(value) / dt);
-        x += u * sigma;
-        t += dt * sigma;
-        if t > ray.t_end {
-            out.t = ray.t_end;
-            out.termination = Termination::Miss;
-            return out;
-        }
-    }
     out
 }

@@ -16,9 +16,9 @@ use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 /// Which curve follower traces each hull interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CurveMethod {
-    /// The hybrid integrator ([`nlst_trace`]).
+    /// The hybrid integrator ([`super::nlst_trace`]).
     Nlst(NlstSettings),
-    /// One Euler step per evaluation, scaled by `step_scale` ([`naive_trace`]); 1 is `naive`.
+    /// One Euler step per evaluation, scaled by `step_scale` ([`super::naive_trace`]); 1 is `naive`.
     Naive {
         /// Fraction of the safe step taken.
         step_scale: f32,
