@@ -6,22 +6,24 @@
 //!
 //! - **Secant steps.** With the last two samples (d₀ at the previous point, d₁ here, σ apart, in
 //!   units of the safe step d = f/L) the field falls at g = (d₀ − d₁)/σ ≤ 1 per unit of path; where
-//!   the predicted crossing d₁/g lies within d₁ + ε, the step goes there instead of d₁. Near the
-//!   surface (d₁ < ε) with no falling slope, the step is d₁ + ε. Either overshoots the safe step by
-//!   at most ε, so only a feature thinner than ε along the path could be stepped over.
-//! - **Hit.** A sample with 0 ≤ d whose predicted crossing d/g lies within τ = [`REFINE_TOLERANCE`]
-//!   · ε (or d ≤ τ with no falling slope) is the hit, its depth moved on by d/g (the secant's
-//!   prediction; a first sample with d < 0, the eye inside, is a hit where it is). A sample with d < 0
-//!   after a step brackets the crossing between the step's start (d > 0) and here: the Illinois
-//!   variant of regula falsi on the path length σ of that step, re-integrated from the step start
-//!   each time, until a sample has |d| ≤ τ (the hit) or the bracket is τ wide (the hit is then its outside end), at most
-//!   [`MAX_REFINE_STEPS`] evaluations.
+//!   the predicted crossing d₁/g lies within d₁ + [`SECANT_REACH`] · ε, the step goes there
+//!   instead of d₁. Near the surface (d₁ < ε) with no falling slope, the step is d₁ + ε. A step
+//!   thus passes the safe one by at most 2ε, so only a feature thinner than that along the path
+//!   can be stepped over.
+//! - **Hit.** A sample with d ≥ 0 whose predicted crossing d/g lies within τ = [`REFINE_TOLERANCE`]
+//!   · ε (or d ≤ τ with no falling slope) is the hit, moved on by d/g (the secant's prediction; a
+//!   first sample with d < 0, the eye inside, is a hit where it is). τ is on depth t: along a
+//!   curve the callers scale it by min(1, |v|), since σ advances t by dσ/|v|.
+//! - **Crossed.** A sample with d < 0 after a step brackets the crossing between the step's start
+//!   (d > 0) and here: the Illinois variant of regula falsi on the path length σ of that step,
+//!   re-integrated from the step start each time, until a sample has |d| ≤ τ (the hit) or the
+//!   bracket is τ wide (the hit is then its outside end), at most [`MAX_REFINE_STEPS`] evaluations.
 //! - **Graze.** A ray that comes within ε of the surface without crossing it keeps stepping (by at
 //!   least ε) and leaves again: a miss, unless it crosses something farther on.
 //!
-//! So a hit's depth lies within τ of path length of a sign change of f (or has |f|/L ≤ τ), not
-//! short of it by up to ε / cos θ. The GPU kernels (`crates/gpu/src/render/nlst.wgsl`) mirror these
-//! rules operation for operation.
+//! So a hit's depth lies within about τ of a sign change of f, not short of it by up to ε / cos θ.
+//! The GPU kernels (`crates/gpu/src/render/nlst.wgsl`) mirror these rules operation for operation.
+//! Measured cost and accuracy: `docs/nlst.md`, "Hit refinement".
 
 /// The refinement's tolerance τ as a fraction of the hit distance ε.
 pub const REFINE_TOLERANCE: f32 = 1.0 / 8.0;
