@@ -152,3 +152,22 @@ fn devices_and_fifos_are_refused_without_reading_or_waiting() {
     assert_says(&m, &["a FIFO (named pipe) is not read"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_glb_header_shorter_than_itself_is_refused() {
+    // Found by fuzzing: the gltf crate subtracts the 12-byte header from the header's total
+    // length unchecked.
+    let dir = temp_dir("short-glb");
+    let path = dir.join("model.glb");
+    let mut glb = std::fs::read(data("Fox.glb")).unwrap();
+    glb[8..12].copy_from_slice(&4u32.to_le_bytes());
+    std::fs::write(&path, &glb).unwrap();
+    let m = import_skin(&path, &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert_says(
+        &m,
+        &["model.glb", "total length of 4 bytes", "12-byte header"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

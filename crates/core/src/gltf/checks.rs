@@ -108,6 +108,32 @@ pub(super) fn check_document(file: &str, doc: &::gltf::Document) -> Result<(), I
     Ok(())
 }
 
+/// Length of the binary glTF header: magic, version, total length.
+const GLB_HEADER_BYTES: u32 = 12;
+
+/// Checks what the crate's binary reader assumes of a GLB file (`data` starting with `glTF`):
+/// that the total length in its header is at least the header's 12 bytes (the reader subtracts
+/// them unchecked, an overflow in debug builds: found by fuzzing).
+pub(super) fn check_glb_header(file: &str, data: &[u8]) -> Result<(), ImportError> {
+    let Some(length) = data
+        .strip_prefix(b"glTF")
+        .and_then(|rest| rest.get(4..8))
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    else {
+        return Ok(());
+    };
+    if length < GLB_HEADER_BYTES {
+        return Err(ImportError::Parse {
+            file: file.to_owned(),
+            message: format!(
+                "the GLB header gives a total length of {length} bytes, shorter than the \
+                 {GLB_HEADER_BYTES}-byte header itself"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Checks what the crate's own validation assumes: every mesh primitive's `POSITION`
 /// accessor exists (its validation reads that accessor's bounds without a range check).
 pub(super) fn check_before_validation(

@@ -52,6 +52,7 @@ impl GltfFile {
         };
         // The crate's own validation indexes a primitive's POSITION accessor unchecked: check
         // that first, then validate.
+        super::checks::check_glb_header(&file, &data)?;
         let unvalidated = ::gltf::Gltf::from_slice_without_validation(&data).map_err(parse)?;
         super::checks::check_before_validation(&file, unvalidated.document.as_json())?;
         let gltf = ::gltf::Gltf {
