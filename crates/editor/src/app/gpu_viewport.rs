@@ -121,6 +121,17 @@ impl SinewApp {
     pub fn gpu_counters(&self) -> Option<GpuCounters> {
         self.runtime.viewport.gpu()?.counters()
     }
+
+    /// Whether the GPU viewport's renderer has been built and warmed up (its start-up thread
+    /// is done; with a cold shader cache that takes a minute on lavapipe). `false` on the CPU
+    /// backend. For tests, which must not submit frames to the shared queue while the start-up
+    /// thread's warm-up frames hold it.
+    pub fn gpu_viewport_started(&self) -> bool {
+        self.runtime
+            .viewport
+            .gpu()
+            .is_some_and(GpuViewport::is_started)
+    }
 }
 
 /// What the GPU viewport's renderer and hull stages have done so far.
@@ -286,6 +297,12 @@ impl GpuViewport {
     /// The backend and adapter, for the status bar.
     pub fn backend_text(&self) -> &str {
         &self.backend
+    }
+
+    /// Whether the renderer's start-up thread is done (the renderer is built and warmed up, or
+    /// failed to start).
+    pub fn is_started(&self) -> bool {
+        lock(&self.shared.started).is_some() || self.counters().is_some()
     }
 
     /// What wgpu said when the device faulted (lost, out of memory), if it did: the viewport

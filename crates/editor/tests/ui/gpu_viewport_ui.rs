@@ -55,15 +55,41 @@ fn harness_with(
 /// Steps and renders until the viewport shows the full-resolution frame of the newest request
 /// (a cold Mesa shader cache compiles the GPU pipelines for about a minute first); returns the
 /// last image.
-fn render_until_refined(h: &mut Harness<'_, SinewApp>) -> image::RgbaImage {
+/// Renders `h` on its wgpu device. kittest waits at most 10 s for a frame's submission; with a
+/// cold Mesa shader cache lavapipe compiles the GPU viewport's shaders while it runs the first
+/// frames that use them (about 40 s each), so a timed-out wait is waited out by rendering again
+/// (the submission keeps running), for up to 5 minutes.
+fn render(h: &mut Harness<'_, SinewApp>) -> image::RgbaImage {
     let start = Instant::now();
     loop {
+        match h.render() {
+            Ok(image) => return image,
+            Err(e) if e.contains("timed out") && start.elapsed() < Duration::from_secs(300) => {}
+            Err(e) => panic!("kittest renders on wgpu: {e}"),
+        }
+    }
+}
+
+fn render_until_refined(h: &mut Harness<'_, SinewApp>) -> image::RgbaImage {
+    let start = Instant::now();
+    // kittest waits at most 10 s for a frame's submission; the renderer's warm-up frames hold
+    // the shared queue far longer with a cold shader cache, so no frame is rendered before the
+    // warm-up is done.
+    while !h.state().gpu_viewport_started() {
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "the GPU viewport's renderer did not start within 5 minutes"
+        );
         h.step();
-        let image = h.render().expect("kittest renders on wgpu");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    loop {
+        h.step();
+        let image = render(h);
         if h.state_mut().wait_for_full_render(Duration::ZERO) {
             // One more frame paints what the last one recorded, with its status.
             h.step();
-            return h.render().expect("kittest renders on wgpu");
+            return render(h);
         }
         drop(image);
         assert!(
@@ -196,7 +222,7 @@ fn the_gpu_viewport_shows_the_hull_and_hands_the_heatmap_to_the_cpu_worker() {
             "no hull wireframe"
         );
         h.step();
-        h.render().expect("kittest renders on wgpu");
+        render(&mut h);
     }
     let wire = h
         .state()
@@ -241,7 +267,7 @@ fn a_gpu_device_fault_falls_back_to_the_cpu_worker_with_a_message() {
     // The faulting frame, then the frame whose poll sees the fault and hands over.
     for _ in 0..3 {
         h.step();
-        h.render().expect("kittest renders on wgpu");
+        render(&mut h);
     }
     assert!(
         h.state_mut().wait_for_full_render(Duration::from_secs(120)),
