@@ -7,9 +7,9 @@ use super::compiled::CompiledScene;
 use super::hulls::HullStages;
 use super::tracer::TraceError;
 use super::viewport::Viewport;
-use crate::hull::{Cancelled, HullBvh, HullError};
+use crate::hull::{Cancelled, HullBvh};
 use crate::image::Termination;
-use crate::trace::method::{Method, RenderError};
+use crate::trace::method::Method;
 use crate::trace::nlst::{CurveField, CurveMethod, CurvedRays, NlstSettings, PixelScratch};
 use crate::trace::render::trace_pixel;
 use crate::trace::sphere::TraceLimits;
@@ -94,10 +94,7 @@ pub fn pick_on_cpu(
     };
     let (hull, _) = hulls
         .curved_cancellable(scene, &full, cancelled)
-        .map_err(|e| match e {
-            HullError::Cancelled => TraceError::Cancelled,
-            other => RenderError::from(other).into(),
-        })?;
+        .map_err(crate::trace::method::hull_error)?;
     let bvh = HullBvh::build(&hull);
     let edits = scene.edits.as_ref();
     let curved = CurvedRays::new(
@@ -133,7 +130,7 @@ pub fn pick_on_cpu(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::deform::{Deform, Deformer, Twist};
+    use crate::deform::{Deform, Deformer};
     use crate::live::{CpuTracer, Tracer};
     use crate::scene::Scene;
     use crate::trace::RenderControl;
@@ -142,16 +139,7 @@ mod tests {
     const SIZE: u32 = 48;
 
     fn twisted_creature() -> Scene {
-        let mut scene = Scene::default_scene();
-        scene.deformers = vec![Deformer::Twist(Twist {
-            id: Default::default(),
-            origin: Vec3::new(0.0, 0.8, 0.0),
-            axis: Vec3::X,
-            rate: 0.35,
-        })];
-        scene.render.width = SIZE;
-        scene.render.height = SIZE;
-        scene
+        super::super::tests::twisted_creature(SIZE)
     }
 
     /// Every pixel of the view picked, against the rendered image of the same view.

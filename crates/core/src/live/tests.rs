@@ -10,7 +10,7 @@ use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 /// The default creature twisted about its long axis, at `size`².
-fn twisted_creature(size: u32) -> Scene {
+pub(super) fn twisted_creature(size: u32) -> Scene {
     let mut scene = Scene::default_scene();
     scene.deformers = vec![Deformer::Twist(Twist {
         id: Default::default(),

@@ -273,7 +273,7 @@ pub(crate) fn trace_on_cpu(
 }
 
 /// A hull error as a trace error: a cancelled build cancels the frame.
-fn hull_error(error: HullError) -> TraceError {
+pub(crate) fn hull_error(error: HullError) -> TraceError {
     match error {
         HullError::Cancelled => TraceError::Cancelled,
         other => RenderError::from(other).into(),

@@ -240,21 +240,19 @@ impl ViewportRuntime {
             gpu.request(drawn, camera, (width, height), overlays.hull);
             return;
         }
+        let drawn = state.drawn_scene(scene);
         let unchanged = self.sent.as_ref().is_some_and(|s| {
             s.camera == camera
                 && s.width == width
                 && s.height == height
                 && s.overlays == overlays
-                && {
-                    let drawn = state.drawn_scene(scene);
-                    s.scene.as_deref() == drawn.as_ref()
-                }
+                && s.scene.as_deref() == drawn.as_ref()
         });
         if unchanged {
             return;
         }
         let request = RenderRequest {
-            scene: state.drawn_scene(scene).map(Arc::new),
+            scene: drawn.map(Arc::new),
             camera,
             width,
             height,

@@ -116,7 +116,9 @@ pub fn render_curved(
                 let traced = curved.trace(&mut field, gap_eval.as_mut(), &mut scratch, dir);
                 evals[i] += traced.evals;
                 row_deformer += traced.deformer_evals;
-                folds.fetch_add(traced.fold_overs, Ordering::Relaxed);
+                if traced.fold_overs > 0 {
+                    folds.fetch_add(traced.fold_overs, Ordering::Relaxed);
+                }
                 term[i] = traced.termination;
                 err[i] = traced.start_error;
                 let Some(r) = traced.found else {

@@ -214,12 +214,13 @@ impl JointModal {
         pointer: Vec2,
         snapping: bool,
     ) -> Option<f32> {
-        let degrees = self.turn.step(view, self.pivot, axis, pointer)?;
-        Some(if snapping {
-            snap(degrees, ROTATE_STEP)
-        } else {
-            degrees
-        })
+        self.turn.step_snapped(
+            view,
+            self.pivot,
+            axis,
+            pointer,
+            snapping.then_some(ROTATE_STEP),
+        )
     }
 
     /// The world move the pointer made: along the constraint's axis, else in the view's plane

@@ -104,15 +104,7 @@ pub struct Rig {
 /// The skin Tab and Ctrl+Tab act on: the deformer panel's selection if it is a skin, else the
 /// scene's first skin.
 fn target_skin(scene: &Scene, state: &EditorState) -> Option<DeformerId> {
-    let skins = || {
-        scene.deformers.iter().filter_map(|d| match d {
-            Deformer::Skin(s) => Some(s.id),
-            _ => None,
-        })
-    };
-    skins()
-        .find(|id| Some(*id) == state.deformer)
-        .or_else(|| skins().next())
+    crate::app::timeline::skin_index(scene, state.deformer).map(|i| scene.deformers[i].id())
 }
 
 impl Rig {
@@ -463,10 +455,6 @@ fn nearest_bone(bones: &[skeleton::Bone], view: &View, pointer: Vec2) -> Option<
             .map(|(j, _)| j)
     };
     let to_head = |a: Vec2, _: Vec2| pointer.distance(a);
-    let to_bone = |a: Vec2, c: Vec2| {
-        let ab = c - a;
-        let t = ((pointer - a).dot(ab) / ab.length_squared().max(1e-9)).clamp(0.0, 1.0);
-        pointer.distance(a + ab * t)
-    };
+    let to_bone = |a: Vec2, c: Vec2| crate::app::transform::math::to_segment(pointer, a, c);
     nearest(HEAD_RADIUS, &to_head).or_else(|| nearest(PICK_RADIUS, &to_bone))
 }

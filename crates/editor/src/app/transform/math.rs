@@ -152,6 +152,19 @@ impl TurnCounter {
         };
         Some((self.turned * sign).to_degrees())
     }
+
+    /// [`TurnCounter::step`], rounded to a multiple of `snap_to` degrees when given (Ctrl held).
+    pub fn step_snapped(
+        &mut self,
+        view: &View,
+        pivot: Vec3,
+        axis: Vec3,
+        pointer: Vec2,
+        snap_to: Option<f32>,
+    ) -> Option<f32> {
+        let degrees = self.step(view, pivot, axis, pointer)?;
+        Some(snap_to.map_or(degrees, |step| snap(degrees, step)))
+    }
 }
 
 /// `value` rounded to the nearest multiple of `step`.

@@ -301,12 +301,13 @@ impl Session {
         pointer: Vec2,
         snapping: bool,
     ) -> Option<f32> {
-        let degrees = self.turn.step(view, self.origin, axis, pointer)?;
-        Some(if snapping {
-            snap(degrees, ROTATE_STEP)
-        } else {
-            degrees
-        })
+        self.turn.step_snapped(
+            view,
+            self.origin,
+            axis,
+            pointer,
+            snapping.then_some(ROTATE_STEP),
+        )
     }
 
     /// What the pointer at `pointer` does in a transform of `kind` held to `constraint` (the
