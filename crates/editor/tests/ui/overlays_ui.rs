@@ -219,6 +219,7 @@ fn double_click_renames_through_the_loaders_check() {
     let mut h = Harness::builder()
         .with_size(common::SIZE)
         .with_step_dt(0.05)
+        .with_max_steps(64)
         .build_eframe(|cc| {
             SinewApp::with_persisted(
                 &cc.egui_ctx,
