@@ -8,6 +8,7 @@ use glam::{DQuat, DVec3, Vec3};
 
 use crate::deform::{GridWeights, GridWeightsError, MAX_NODE_INFLUENCES, Skin};
 use crate::eval::distances_batch;
+use crate::hull::Cancelled;
 use crate::ir::Program;
 use crate::validate::{FieldPath, Validate, ValidationError};
 
@@ -86,6 +87,9 @@ pub enum BbwError {
     /// The weight grid could not be built.
     #[error(transparent)]
     Grid(#[from] GridWeightsError),
+    /// The caller cancelled the computation ([`solve_bbw_cancellable`]).
+    #[error("the weight computation was cancelled")]
+    Cancelled,
 }
 
 /// Figures of one weight computation.
@@ -196,6 +200,26 @@ pub fn solve_bbw(
     settings: &BbwSettings,
     progress: &mut dyn FnMut(f32),
 ) -> Result<BbwSolution, BbwError> {
+    solve_bbw_cancellable(program, skin, settings, progress, &|| false)
+}
+
+/// Share of the progress the grid, handles and Laplacian take before the bones' solves.
+const SETUP_SHARE: f32 = 0.05;
+/// Share of the progress the bones' active-set solves take (the rest is the final grid).
+const SOLVE_SHARE: f32 = 0.9;
+
+/// [`solve_bbw`] that stops with [`BbwError::Cancelled`] once `cancelled` returns true: it is
+/// asked after the grid is built and before every active-set iteration (one sparse Cholesky
+/// solve), so a cancel takes effect within one solve's time. `progress` is called after every
+/// iteration: bone `j` of `n` at iteration `i` reports `(j + i / max_iterations) / n` of the
+/// solve's share, and its end `(j + 1) / n`, so the fraction never decreases.
+pub fn solve_bbw_cancellable(
+    program: &Program,
+    skin: &Skin,
+    settings: &BbwSettings,
+    progress: &mut dyn FnMut(f32),
+    cancelled: Cancelled<'_>,
+) -> Result<BbwSolution, BbwError> {
     skin.validate(&FieldPath::root())?;
     let joints = skin.joints.len();
     if joints == 0 {
@@ -213,6 +237,9 @@ pub fn solve_bbw(
     }
     progress(0.0);
     let grid = build_grid(program, settings)?;
+    if cancelled() {
+        return Err(BbwError::Cancelled);
+    }
     let m = grid.active.len();
     let bones = bone_segments(skin, settings.leaf_length);
     let handle = assign_handles(&grid, &bones);
@@ -227,7 +254,7 @@ pub fn solve_bbw(
         });
     }
     check_components(&grid, &handle)?;
-    progress(0.05);
+    progress(SETUP_SHARE);
 
     let q = biharmonic(&grid);
     let mut values = vec![0.0f64; m * joints];
@@ -236,15 +263,20 @@ pub fn solve_bbw(
     if joints == 1 {
         values.iter_mut().for_each(|v| *v = 1.0);
     } else {
+        let max_iterations = settings.max_iterations.max(1) as f32;
         for j in 0..joints {
-            let (w, its, ok) = solve_bone(&q, &handle, j as u32, settings)
-                .map_err(|message| BbwError::Solver { joint: j, message })?;
+            let done = |bones: f32| SETUP_SHARE + SOLVE_SHARE * bones / joints as f32;
+            let mut step = |its: u32| {
+                progress(done(j as f32 + (its as f32 / max_iterations).min(1.0)));
+                !cancelled()
+            };
+            let (w, its, ok) = solve_bone(&q, &handle, j as u32, settings, &mut step)?;
             for (a, v) in w.into_iter().enumerate() {
                 values[a * joints + j] = v;
             }
             iterations[j] = its;
             converged[j] = ok;
-            progress(0.05 + 0.9 * (j + 1) as f32 / joints as f32);
+            progress(done((j + 1) as f32));
         }
     }
     // Partition of unity. With the bounds enforced the sums are already close to one (the
@@ -498,12 +530,19 @@ enum State {
 }
 
 /// One bone's weights on the active nodes, the iterations used and whether they converged.
+/// `step` is called with the iterations done before each iteration; when it returns false the
+/// solve stops with [`BbwError::Cancelled`].
 pub(crate) fn solve_bone(
     q: &Sparse,
     handle: &[Option<u32>],
     joint: u32,
     settings: &BbwSettings,
-) -> Result<(Vec<f64>, u32, bool), String> {
+    step: &mut dyn FnMut(u32) -> bool,
+) -> Result<(Vec<f64>, u32, bool), BbwError> {
+    let failed = |e: &dyn std::fmt::Debug| BbwError::Solver {
+        joint: joint as usize,
+        message: format!("{e:?}"),
+    };
     const TOL: f64 = 1e-9;
     let m = handle.len();
     let mut w: Vec<f64> = handle
@@ -523,6 +562,9 @@ pub(crate) fn solve_bone(
     let mut slot = vec![usize::MAX; m];
     let mut iterations = 0;
     loop {
+        if !step(iterations) {
+            return Err(BbwError::Cancelled);
+        }
         iterations += 1;
         // Solve Q_UU x_U = −Q_UK w_K on the unknowns U (free nodes off their bounds).
         let unknowns: Vec<usize> = (0..m).filter(|&i| state[i] == State::Free).collect();
@@ -547,10 +589,8 @@ pub(crate) fn solve_bone(
             }
             let n = unknowns.len();
             let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-                .map_err(|e| format!("{e:?}"))?;
-            let llt = matrix
-                .sp_cholesky(Side::Lower)
-                .map_err(|e| format!("{e:?}"))?;
+                .map_err(|e| failed(&e))?;
+            let llt = matrix.sp_cholesky(Side::Lower).map_err(|e| failed(&e))?;
             let rhs_mut: MatMut<'_, f64> = rhs.as_mut();
             llt.solve_in_place(rhs_mut);
             for (r, &i) in unknowns.iter().enumerate() {

@@ -47,12 +47,15 @@ mod settings;
 pub use animation::{Clip, Interpolation, MAX_TRACK_KEYS, Track};
 pub use bbw::{
     BbwError, BbwReport, BbwSettings, BbwSolution, bounded_biharmonic_weights, solve_bbw,
+    solve_bbw_cancellable,
 };
 pub use cache::{cache_path, default_cache_dir};
 pub use error::RigError;
 pub use key::{WEIGHTS_FORMAT_VERSION, weights_key};
 pub use pose::pose_scene;
-pub use scene_weights::{SkinWeights, WeightsSource, scene_weights, skin_weights};
+pub use scene_weights::{
+    SkinWeights, WeightsSource, compute_skin_weights, scene_weights, skin_weights,
+};
 pub use settings::{MAX_WEIGHT_RESOLUTION, MIN_WEIGHT_RESOLUTION, WeightSettings};
 
 #[cfg(test)]

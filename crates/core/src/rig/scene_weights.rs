@@ -4,8 +4,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::cache::{cache_path, read, write};
-use super::{RigError, bounded_biharmonic_weights, weights_key};
-use crate::deform::{Deformer, GridWeights, SharedWeights};
+use super::{RigError, solve_bbw_cancellable, weights_key};
+use crate::deform::{Deformer, GridWeights, SharedWeights, Skin};
+use crate::hull::Cancelled;
+use crate::ir::Program;
 use crate::scene::Scene;
 
 /// Where one skin's weights came from.
@@ -75,9 +77,7 @@ pub fn skin_weights(
     let n = skins.len() as f32;
     let mut out = Vec::with_capacity(skins.len());
     for (s, (index, skin)) in skins.into_iter().enumerate() {
-        let settings = skin.weights.bbw();
-        let key = weights_key(&program, skin, &settings);
-        let path = cache_dir.map(|d| cache_path(d, key));
+        let (key, path) = key_and_path(&program, skin, cache_dir);
         if let Some(weights) = path.as_deref().and_then(|p| read(p, key)) {
             out.push(SkinWeights {
                 deformer: index,
@@ -89,22 +89,72 @@ pub fn skin_weights(
             progress((s + 1) as f32 / n);
             continue;
         }
-        let weights = bounded_biharmonic_weights(&program, skin, &settings, &mut |f| {
-            progress((s as f32 + f.clamp(0.0, 1.0)) / n)
-        })
-        .map_err(|source| RigError::Weights { index, source })?;
-        if let Some(p) = &path {
-            // Not fatal (see the doc comment): a read-only or full disk only costs time.
-            let _ = write(p, key, &weights);
-        }
-        out.push(SkinWeights {
-            deformer: index,
-            weights: Arc::new(weights),
-            key,
-            source: WeightsSource::Computed,
-            path,
-        });
+        let mut part = |f: f32| progress((s as f32 + f.clamp(0.0, 1.0)) / n);
+        out.push(compute(
+            &program,
+            (index, skin),
+            cache_dir,
+            &mut part,
+            &|| false,
+        )?);
     }
     progress(1.0);
     Ok(out)
+}
+
+/// The weights of the skin at `scene.deformers[index]`, computed now whatever the cache holds
+/// (a person asked for them), and stored in `cache_dir` when one is given, where
+/// [`skin_weights`] and [`scene_weights`] then find them: the same weights every consumer skins
+/// with. `progress` gets the fraction done, from 0 to 1, driven by the solver's iterations;
+/// once `cancelled` returns true the solve stops within one iteration with
+/// [`BbwError::Cancelled`](super::BbwError::Cancelled) and nothing is stored.
+///
+/// [`RigError::NoSkin`] when that deformer is not a skin.
+pub fn compute_skin_weights(
+    scene: &Scene,
+    index: usize,
+    cache_dir: Option<&Path>,
+    progress: &mut dyn FnMut(f32),
+    cancelled: Cancelled<'_>,
+) -> Result<SkinWeights, RigError> {
+    let Some(Deformer::Skin(skin)) = scene.deformers.get(index) else {
+        return Err(RigError::NoSkin);
+    };
+    let program = scene.compile()?;
+    compute(&program, (index, skin), cache_dir, progress, cancelled)
+}
+
+/// Computes one skin's weights over `program` and stores them in the cache (not fatal when it
+/// cannot: a read-only or full disk only costs time).
+fn compute(
+    program: &Program,
+    (index, skin): (usize, &Skin),
+    cache_dir: Option<&Path>,
+    progress: &mut dyn FnMut(f32),
+    cancelled: Cancelled<'_>,
+) -> Result<SkinWeights, RigError> {
+    let (key, path) = key_and_path(program, skin, cache_dir);
+    let weights = solve_bbw_cancellable(program, skin, &skin.weights.bbw(), progress, cancelled)
+        .map_err(|source| RigError::Weights { index, source })?
+        .weights;
+    if let Some(p) = &path {
+        let _ = write(p, key, &weights);
+    }
+    Ok(SkinWeights {
+        deformer: index,
+        weights: Arc::new(weights),
+        key,
+        source: WeightsSource::Computed,
+        path,
+    })
+}
+
+/// The cache key of `skin`'s weights over `program` and its file in `cache_dir`.
+fn key_and_path(
+    program: &Program,
+    skin: &Skin,
+    cache_dir: Option<&Path>,
+) -> (u128, Option<PathBuf>) {
+    let key = weights_key(program, skin, &skin.weights.bbw());
+    (key, cache_dir.map(|d| cache_path(d, key)))
 }

@@ -185,3 +185,62 @@ fn reports_a_bone_outside_the_shape() {
         "{err}"
     );
 }
+
+#[test]
+fn progress_follows_every_active_set_iteration_and_never_goes_back() {
+    let (program, skin) = arm();
+    let mut calls = Vec::new();
+    let s = solve_bbw_cancellable(
+        &program,
+        &skin,
+        &settings(true),
+        &mut |f| calls.push(f),
+        &|| false,
+    )
+    .unwrap();
+    // 0, the setup's end, one call before each iteration and one at each bone's end, then 1.
+    let iterations: u32 = s.report.iterations.iter().sum();
+    assert!(iterations > skin.joints.len() as u32, "{:?}", s.report);
+    assert_eq!(
+        calls.len(),
+        3 + iterations as usize + skin.joints.len(),
+        "{calls:?}"
+    );
+    assert!(calls.windows(2).all(|p| p[0] <= p[1]), "{calls:?}");
+    assert_eq!((calls[0], *calls.last().unwrap()), (0.0, 1.0));
+}
+
+#[test]
+fn a_cancel_stops_the_solve_within_an_iteration() {
+    let (program, skin) = arm();
+    let full = solve_bbw(&program, &skin, &settings(true), &mut |_| {}).unwrap();
+    let total: u32 = full.report.iterations.iter().sum();
+    // Cancelled from the progress callback once the first bone is done: the very next check
+    // stops the solve, and no iteration of the later bones runs.
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let (mut calls, mut after) = (0usize, 0usize);
+    let err = solve_bbw_cancellable(
+        &program,
+        &skin,
+        &settings(true),
+        &mut |f| {
+            calls += 1;
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                after += 1;
+            }
+            if f >= 0.05 + 0.9 / skin.joints.len() as f32 {
+                cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        },
+        &|| cancel.load(std::sync::atomic::Ordering::Relaxed),
+    )
+    .unwrap_err();
+    assert_eq!(err, BbwError::Cancelled);
+    // The bone's end set the flag; the next bone's first iteration reported and then stopped.
+    assert_eq!(after, 1, "progress went on after the cancel");
+    let first_bone = full.report.iterations[0] as usize;
+    assert_eq!(calls, 2 + first_bone + 1 + 1, "of {total} iterations");
+    // Cancelled from the start: nothing is solved.
+    let err = solve_bbw_cancellable(&program, &skin, &settings(true), &mut |_| {}, &|| true);
+    assert_eq!(err.unwrap_err(), BbwError::Cancelled);
+}
