@@ -498,3 +498,56 @@ fn gpu_errors_say_what_is_wrong() {
         "{error:?}"
     );
 }
+
+/// The stress scene `name` at 64², with its authored hit threshold and iterations.
+fn stress(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/stress")
+        .join(format!("{name}.ron"));
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.render.width = 64;
+    scene.render.height = 64;
+    scene
+}
+
+/// Per pixel, the deformer each backend says folds space on the pixel's path
+/// (`Render::fold`), for `nlst` on the stress scene `name`: (CPU, GPU).
+fn folds(renderer: &GpuRenderer<'_>, name: &str) -> (Vec<Option<u32>>, Vec<Option<u32>>) {
+    let scene = stress(name);
+    let curve = CurveOptions::default();
+    let cpu = render_scene(&scene, nlst(), &curve, &[], &|_| {})
+        .unwrap_or_else(|e| panic!("{name} on the CPU: {e}"));
+    let gpu = renderer
+        .render(&scene, nlst(), &curve, &[])
+        .unwrap_or_else(|e| panic!("{name} on the GPU: {e}"));
+    (cpu.render.fold, gpu.render.fold)
+}
+
+#[test]
+fn folds_are_flagged_as_on_the_cpu() {
+    let (_gpu, renderer) = shared_renderer();
+    for name in ["scale-fold", "ffd-fold"] {
+        let (cpu, gpu) = folds(renderer, name);
+        let count = |f: &[Option<u32>]| f.iter().filter(|f| f.is_some()).count();
+        let differ = cpu.iter().zip(&gpu).filter(|(a, b)| a != b).count();
+        println!(
+            "{name}: folded pixels CPU {}, GPU {}, differing {differ}",
+            count(&cpu),
+            count(&gpu)
+        );
+        assert!(count(&cpu) > 0, "{name}: the CPU flags no fold");
+        // The only deformer is the one that folds.
+        assert!(cpu.iter().chain(&gpu).all(|f| matches!(f, None | Some(0))));
+        // A pixel whose curve grazes the fold's edge may meet it on one side only.
+        assert!(
+            differ * 10 <= count(&cpu),
+            "{name}: the backends differ on {differ} of {} folded pixels",
+            count(&cpu)
+        );
+    }
+    let (cpu, gpu) = folds(renderer, "ffd-shear");
+    assert!(
+        cpu.iter().chain(&gpu).all(Option::is_none),
+        "ffd-shear folds nowhere"
+    );
+}

@@ -151,11 +151,12 @@ fn pct(x: f64) -> String {
 
 fn table(case: &str, results: &Results) -> String {
     let mut s = format!(
-        "### {case}\n\n| method | hit % | miss % | out of iterations % | fold-over % | Newton failure % | hit ≠ ground truth % |\n| --- | --- | --- | --- | --- | --- | --- |\n"
+        "### {case}\n\n| method | hit % | miss % | out of iterations % | fold-over % | Newton failure % | folded % | hit ≠ ground truth % |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n"
     );
     for method in methods(1.0) {
         let (_, f) = &results[method.name()];
         let mut cells: Vec<_> = f.0.iter().map(|&x| pct(x)).collect();
+        cells.push(pct(folded(results, method.name())));
         cells.push(pct(disagreement(results, method.name())));
         writeln!(s, "| {} | {} |", method.name(), cells.join(" | ")).unwrap();
     }
@@ -227,6 +228,37 @@ fn frac(results: &Results, method: &str, t: Termination) -> f64 {
     results[method].1.get(t)
 }
 
+/// Fraction of pixels whose traced path met a fold of the deformation (`Render::fold`).
+fn folded(results: &Results, method: &str) -> f64 {
+    let r = &results[method].0;
+    r.folded_pixels() as f64 / r.fold.len().max(1) as f64
+}
+
+/// Asserts that every curved-ray method flags some pixels as folded.
+fn assert_folds_flagged(case: &str, results: &Results) {
+    for method in ["naive", "small-step", "nlst", "nlst-plus"] {
+        let f = folded(results, method);
+        assert!(f > 0.0, "{case}: {method} flags no folded pixel");
+        println!("{case}: {method} flags {} % of pixels as folded", pct(f));
+    }
+}
+
+/// Asserts that no method flags a folded pixel.
+fn assert_no_fold(case: &str, results: &Results) {
+    for method in results.keys() {
+        assert_eq!(
+            folded(results, method),
+            0.0,
+            "{case}: {method} flags a fold"
+        );
+        assert_eq!(
+            frac(results, method, Termination::FoldOver),
+            0.0,
+            "{case}: {method}"
+        );
+    }
+}
+
 #[test]
 fn failure_colours_are_distinct() {
     let debug: Vec<_> = Termination::ALL
@@ -283,6 +315,7 @@ fn cup() {
 fn kelvinlet_fold() {
     let r = case("kelvinlet-fold");
     assert_some("kelvinlet-fold", &r, "nlst", Termination::FoldOver);
+    assert_folds_flagged("kelvinlet-fold", &r);
     assert_nlst_matches_truth("kelvinlet-fold", &r, 0.02);
 }
 
@@ -320,12 +353,28 @@ fn grazing() {
 #[test]
 fn near_singular() {
     let r = case("near-singular");
-    assert_eq!(
-        frac(&r, "nlst", Termination::FoldOver),
-        0.0,
-        "det J > 0 everywhere"
-    );
+    // det J > 0 everywhere: no fold is flagged.
+    assert_no_fold("near-singular", &r);
     assert_nlst_matches_truth("near-singular", &r, 0.01);
+}
+
+#[test]
+fn scale_fold() {
+    let r = case("scale-fold");
+    assert_folds_flagged("scale-fold", &r);
+}
+
+#[test]
+fn ffd_fold() {
+    let r = case("ffd-fold");
+    assert_folds_flagged("ffd-fold", &r);
+}
+
+#[test]
+fn ffd_shear() {
+    let r = case("ffd-shear");
+    assert_no_fold("ffd-shear", &r);
+    assert_nlst_matches_truth("ffd-shear", &r, 0.01);
 }
 
 #[test]

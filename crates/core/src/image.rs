@@ -69,6 +69,11 @@ pub struct Render {
     pub shading_evals: Vec<u32>,
     /// Why each pixel's trace stopped.
     pub termination: Vec<Termination>,
+    /// Per pixel, where the deformation folds space on its traced path (`det J ≤ 0` at a point
+    /// the trace evaluated J, the hit included, whatever the termination): the index in the
+    /// deformer stack of the deformer that folds it ([`crate::deform::Deform::fold_layer`]);
+    /// `None` where the map does not fold on the path, and for tracers that do not check.
+    pub fold: Vec<Option<u32>>,
 }
 
 /// Summary of a render, written by `sinew render --stats`.
@@ -100,6 +105,9 @@ pub struct RenderStats {
     pub fold_over: u64,
     /// Pixels whose start point could not be found by Newton inversion.
     pub newton_failure: u64,
+    /// Pixels whose traced path met a fold of the deformation (`det J ≤ 0`), whatever their
+    /// termination: the fold-overs and the hits on folded space ([`Render::fold`]).
+    pub folded: u64,
     /// Pixels whose colour or depth is NaN.
     pub nan: u64,
 }
@@ -116,6 +124,7 @@ impl Render {
             evals: vec![0; n],
             shading_evals: vec![0; n],
             termination: vec![Termination::Miss; n],
+            fold: vec![None; n],
         }
     }
 
@@ -137,6 +146,7 @@ impl Render {
             max_iter: count(Termination::MaxIterations),
             fold_over: count(Termination::FoldOver),
             newton_failure: count(Termination::NewtonFailure),
+            folded: self.folded_pixels(),
             nan: self
                 .color
                 .iter()
@@ -144,6 +154,11 @@ impl Render {
                 .filter(|(c, d)| c.is_nan() || d.is_nan())
                 .count() as u64,
         }
+    }
+
+    /// Pixels whose traced path met a fold of the deformation ([`Render::fold`]).
+    pub fn folded_pixels(&self) -> u64 {
+        self.fold.iter().filter(|f| f.is_some()).count() as u64
     }
 
     /// Paints every failed pixel in its [`Termination::debug_color`].

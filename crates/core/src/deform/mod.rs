@@ -215,6 +215,14 @@ pub trait Deform {
     fn invert(&self, x: Vec3, guess: Vec3) -> Result<Inverse, InvertError> {
         invert(self, x, guess, &NewtonOptions::default())
     }
+
+    /// Which of this map's layers folds space at `p`, where `det J_D(p) ≤ 0`: the index of the
+    /// first layer whose own Jacobian has `det ≤ 0` (or not a number) at the point it receives,
+    /// else the one with the smallest determinant (the product can round to ≤ 0 while no factor
+    /// does). A single map is its own only layer, 0. Costs one evaluation of each layer.
+    fn fold_layer(&self, _p: Vec3) -> usize {
+        0
+    }
 }
 
 /// `a bᵀ`, the outer product of two vectors.

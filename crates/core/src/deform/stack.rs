@@ -154,6 +154,22 @@ impl Deform for DeformerStack {
         total
     }
 
+    fn fold_layer(&self, p: Vec3) -> usize {
+        let mut x = p;
+        let mut smallest = (0, f32::INFINITY);
+        for (k, layer) in self.layers.iter().enumerate() {
+            let e = layer.as_deform().eval(x);
+            if e.is_fold_over() {
+                return k;
+            }
+            if e.det() < smallest.1 {
+                smallest = (k, e.det());
+            }
+            x = e.position;
+        }
+        smallest.0
+    }
+
     fn support(&self) -> Support {
         self.layers.iter().fold(
             Support::Bounded(crate::bounds::Aabb::empty()),

@@ -128,7 +128,8 @@ pub struct MethodRender {
     pub triangles_before_subdivision: u64,
     /// Hull triangles the rays started from (curved methods) or mesh triangles (`Mesh`).
     pub triangles: u64,
-    /// Pixels whose trace stopped at a fold-over (det J ≤ 0).
+    /// Pixels whose traced path met a fold of the deformation (det J ≤ 0): fold-over failures
+    /// and hits on folded space alike ([`Render::fold`]; curved methods).
     pub fold_over_pixels: u64,
     /// Pixels where the reference could not invert D (ground truth only).
     pub inverse_failures: u64,

@@ -251,8 +251,23 @@ impl Frame {
     }
 }
 
+/// Bits of a pixel's termination word below the fold: `counts[2]` of a [`Pixel`] holds the
+/// termination index in its low bits and, from this bit up, 0 or 1 + the stack index of the
+/// deformer that folds space on the pixel's path ([`sinew_core::image::Render::fold`]).
+pub const FOLD_SHIFT: u32 = 8;
+
+/// A pixel's termination word split into the termination and the fold ([`FOLD_SHIFT`]).
+pub fn split_termination(word: u32) -> (Termination, Option<u32>) {
+    let termination = *Termination::ALL
+        .get((word & ((1 << FOLD_SHIFT) - 1)) as usize)
+        .unwrap_or(&Termination::MaxIterations);
+    let fold = (word >> FOLD_SHIFT).checked_sub(1);
+    (termination, fold)
+}
+
 /// The WGSL constants for the termination reasons, `const TERM_<NAME>: u32 = <index>u;`, indices
-/// into [`Termination::ALL`] (generated, so the kernel never restates the table).
+/// into [`Termination::ALL`] (generated, so the kernel never restates the table), and
+/// [`FOLD_SHIFT`].
 pub fn termination_prelude() -> String {
     let mut out = String::from("// Generated from Termination::ALL; do not edit.\n");
     for (index, termination) in Termination::ALL.iter().enumerate() {
@@ -261,6 +276,7 @@ pub fn termination_prelude() -> String {
             termination_name(*termination)
         ));
     }
+    out.push_str(&format!("const FOLD_SHIFT: u32 = {FOLD_SHIFT}u;\n"));
     out
 }
 
@@ -282,6 +298,7 @@ pub fn termination_name(termination: Termination) -> &'static str {
 pub struct Hit {
     /// xyz: the undeformed hit point; w: t (negative where nothing was hit).
     pub point: [f32; 4],
-    /// Termination index, S evaluations, deformer evaluations, unused.
+    /// Termination index, S evaluations, deformer evaluations, and the fold: 0, or 1 + the
+    /// stack index of the deformer that folds space on the pixel's path.
     pub state: [u32; 4],
 }

@@ -47,7 +47,7 @@ use crate::kernels::deform::{DeformEncoding, GpuLayer};
 use glam::Vec3;
 use resources::FrameResources;
 use sinew_core::deform::SharedWeights;
-use sinew_core::image::{Render, Termination};
+use sinew_core::image::Render;
 use sinew_core::live::{CompiledScene, HullStages, TraceError, Tracer, Viewport};
 use sinew_core::scene::Scene;
 use sinew_core::trace::RenderControl;
@@ -126,12 +126,7 @@ pub struct GpuRender {
 impl GpuRender {
     /// The frame as the CPU tracers report theirs, for `method`.
     pub fn into_method_render(self, method: Method) -> MethodRender {
-        let fold_over_pixels = self
-            .render
-            .termination
-            .iter()
-            .filter(|&&t| t == Termination::FoldOver)
-            .count() as u64;
+        let fold_over_pixels = self.render.folded_pixels();
         MethodRender {
             render: self.render,
             method,
@@ -361,9 +356,7 @@ impl<'a> GpuRenderer<'a> {
             };
             render.evals[k] = px.counts[0];
             render.shading_evals[k] = px.counts[1];
-            render.termination[k] = *Termination::ALL
-                .get(px.counts[2] as usize)
-                .unwrap_or(&Termination::MaxIterations);
+            (render.termination[k], render.fold[k]) = frame::split_termination(px.counts[2]);
             deformer_evals_total += u64::from(px.counts[3]);
         }
         Ok(GpuRender {

@@ -55,8 +55,9 @@ struct Frame {
 struct Pixel {
     // rgb: linear colour; w: depth (the hit's t, or -1 where nothing was hit).
     color: vec4<f32>,
-    // S evaluations of the primary trace, S evaluations of shading, termination (TERM_*),
-    // deformer evaluations.
+    // S evaluations of the primary trace, S evaluations of shading, termination (TERM_*) with
+    // the fold (0, or 1 + the deformer's stack index) shifted left by FOLD_SHIFT, deformer
+    // evaluations.
     counts: vec4<u32>,
 }
 
@@ -87,7 +88,8 @@ const ABSENT: f32 = 1e30;
 struct Hit {
     // xyz: the undeformed hit point; w: t (negative where nothing was hit).
     point: vec4<f32>,
-    // Termination (TERM_*), S evaluations, deformer evaluations, unused.
+    // Termination (TERM_*), S evaluations, deformer evaluations, and 0 or 1 + the stack index
+    // of the deformer that folds space where the trace met det J ≤ 0.
     state: vec4<u32>,
 }
 
@@ -499,6 +501,7 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
             }
             if !have_k1 {
                 out.termination = TERM_FOLD_OVER;
+                out.x_hat = x;
                 return out;
             }
             sigma = step_length(d, from_d, covered, have_prev, near, step_scale * d);
@@ -532,8 +535,8 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
                 // The three stages k2, k3, k4 through one call of `velocity`.
                 var k: array<Velocity, 3>;
                 var folded = false;
+                var at = vec3<f32>(0.0);
                 for (var s = 0u; s < 3u; s++) {
-                    var at = vec3<f32>(0.0);
                     if s == 0u {
                         at = x + k1.u * (0.5 * h);
                     } else if s == 1u {
@@ -549,7 +552,9 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
                     }
                 }
                 if folded {
+                    // The stage point where det J ≤ 0 was met, as the CPU's `folded`.
                     out.termination = TERM_FOLD_OVER;
+                    out.x_hat = at;
                     return out;
                 }
                 let k2 = k[0];
@@ -817,6 +822,9 @@ fn trace_curved(@builtin(global_invocation_id) id: vec3<u32>) {
     var failure = TERM_HIT;
     var sdf_evals = 0u;
     var deformer_evals = 0u;
+    // Where an interval's trace first stopped at a fold-over (`PixelTrace::fold_at`).
+    var fold_found = false;
+    var fold_at = vec3<f32>(0.0);
     // Stage s < count traces the gap before interval s, then the interval; stage count traces
     // the gap after the last one.
     for (var s = 0u; s <= intervals.count; s++) {
@@ -866,6 +874,10 @@ fn trace_curved(@builtin(global_invocation_id) id: vec3<u32>) {
         sdf_evals += r.sdf_evals;
         deformer_evals += r.deformer_evals;
         termination = r.termination;
+        if r.termination == TERM_FOLD_OVER && !fold_found {
+            fold_found = true;
+            fold_at = r.x_hat;
+        }
         if r.termination == TERM_HIT {
             found = true;
             hit_t = r.t;
@@ -880,6 +892,11 @@ fn trace_curved(@builtin(global_invocation_id) id: vec3<u32>) {
         termination = failure;
     }
     write_hit(index, found, hit_t, hit_x, termination, sdf_evals, deformer_evals);
+    if fold_found {
+        // `render_curved`: the deformer that folds, one more deformer evaluation.
+        hits[index].state.z += 1u;
+        hits[index].state.w = stack_fold_layer(fold_at, frame.deform.x) + 1u;
+    }
 }
 
 // The undeformed method: plain sphere tracing of S inside its bounds (`trace::render`).
@@ -1008,7 +1025,7 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let dir = ray_direction(i, j);
     let hit = hits[index];
     if hit.point.w < 0.0 {
-        pixels[index] = Pixel(vec4<f32>(background(dir), -1.0), vec4<u32>(hit.state.y, 0u, hit.state.x, hit.state.z));
+        pixels[index] = Pixel(vec4<f32>(background(dir), -1.0), vec4<u32>(hit.state.y, 0u, hit.state.x | (hit.state.w << FOLD_SHIFT), hit.state.z));
         return;
     }
     let undeformed = frame.flags.w == METHOD_UNDEFORMED;
@@ -1022,6 +1039,8 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let footprint = frame.up.w * t_hit;
     let h = max(0.5 * footprint, 1e-5 * size);
     var deformer_evals = hit.state.z;
+    // 0, or 1 + the stack index of the deformer that folds space on the pixel's path.
+    var fold = hit.state.w;
 
     // Normal (samples 0–3) and albedo (sample 4), one evaluation each.
     var g = vec3<f32>(0.0);
@@ -1060,12 +1079,22 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     g = g / (4.0 * h);
     var n = vec3<f32>(0.0);
-    if undeformed || edits {
+    if undeformed {
         n = normalize_or(g, -dir);
     } else {
         let e = stack(x_hit);
         deformer_evals += 1u;
-        n = normalize_or(transpose(inverse3(e.jacobian)) * g, -dir);
+        if edits {
+            n = normalize_or(g, -dir);
+        } else {
+            n = normalize_or(transpose(inverse3(e.jacobian)) * g, -dir);
+        }
+        let det = det3(e.jacobian);
+        if fold == 0u && (det != det || det <= 0.0) {
+            // The hit lies in folded space: the J evaluated for its normal says so.
+            fold = stack_fold_layer(x_hit, frame.deform.x) + 1u;
+            deformer_evals += 1u;
+        }
     }
 
     let to_light = normalized(frame.light_dir.xyz);
@@ -1203,7 +1232,7 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let key = frame.light_color.xyz * frame.light_dir.w * lambert * shadow;
     let color = albedo * (key + sky + bounce) + frame.light_color.xyz * specular
         + frame.sky.xyz * fresnel * 0.2 * ao;
-    pixels[index] = Pixel(vec4<f32>(color, t_hit), vec4<u32>(hit.state.y, shading_evals, TERM_HIT, deformer_evals));
+    pixels[index] = Pixel(vec4<f32>(color, t_hit), vec4<u32>(hit.state.y, shading_evals, TERM_HIT | (fold << FOLD_SHIFT), deformer_evals));
 }
 
 // ---- volume mode (`trace::volume`) ----

@@ -352,3 +352,31 @@ fn deformer_lists_round_trip_through_ron() {
     let stack = DeformerStack::new(&authored, &[]).unwrap();
     assert_eq!(stack.len(), 2);
 }
+
+#[test]
+fn fold_layer_names_the_layer_that_folds() {
+    // A twist about z keeps the z axis in place, so the scale brush centred on it receives its
+    // own centre, where its det J = (1 − 1.5)³ < 0.
+    let centre = Vec3::new(0.0, 0.0, 0.8);
+    let twist = Deformer::Twist(Twist {
+        axis: Vec3::Z,
+        rate: 0.5,
+        ..Twist::default()
+    });
+    let scale = |rate| {
+        Deformer::Kelvinlet(Kelvinlet {
+            centre,
+            brush: KelvinletBrush::Scale { rate },
+            radius: 0.4,
+            ..Kelvinlet::default()
+        })
+    };
+    let stack = DeformerStack::new(&[twist.clone(), scale(-1.5), twist], &[]).unwrap();
+    assert!(stack.eval(centre).is_fold_over());
+    assert_eq!(stack.fold_layer(centre), 1);
+    // Without a folding layer, the one that squeezes space most is named.
+    let squeeze = DeformerStack::new(&[Deformer::Twist(Twist::default()), scale(-0.9)], &[]);
+    let squeeze = squeeze.unwrap();
+    assert!(!squeeze.eval(centre).is_fold_over());
+    assert_eq!(squeeze.fold_layer(centre), 1);
+}

@@ -120,9 +120,11 @@ pub(crate) fn newton(deform: &dyn Deform, mut x: Vec3, target: Vec3, steps: u32)
     (x, evals)
 }
 
-fn folded(mut out: NlstResult) -> NlstResult {
+/// `out` stopped at a fold-over met at `at`.
+fn folded(mut out: NlstResult, at: Vec3) -> NlstResult {
     out.termination = Termination::FoldOver;
     out.fold_over = true;
+    out.x_hat = at;
     out
 }
 
@@ -162,7 +164,7 @@ struct Integrated {
 /// The state (x̂, t) integrated from `start` over σ ∈ [0, `sigma_target`] (less where the edits'
 /// t-limit ends the step first), by the hybrid's Euler step when `step` (the length of the
 /// sphere-tracing step this belongs to) is below its threshold, else its Runge–Kutta pair;
-/// `None` at a fold-over.
+/// at a fold-over, the stage point where it was met.
 fn integrate(
     deform: &dyn Deform,
     dir: Vec3,
@@ -171,7 +173,7 @@ fn integrate(
     integrator: Integrator<'_>,
     rk_tol: f32,
     (h_last, deformer_evals): (&mut f32, &mut u32),
-) -> Option<Integrated> {
+) -> Result<Integrated, Vec3> {
     let (mut x, mut t, t_limit) = (start.x, start.t, start.t_limit);
     let k1 = start.k1;
     let settings = match integrator {
@@ -179,7 +181,7 @@ fn integrate(
         _ => {
             // One Euler step, shortened so t stays within the edits' advance.
             let sigma = sigma_target.min((t_limit - t) / k1.1);
-            return Some(Integrated {
+            return Ok(Integrated {
                 x: x + k1.0 * sigma,
                 t: t + k1.1 * sigma,
                 k_end: None,
@@ -197,13 +199,13 @@ fn integrate(
         substeps += 1;
         let x2 = x + k1.0 * (0.5 * h);
         *deformer_evals += 1;
-        let k2 = velocity(deform, x2, dir)?;
+        let k2 = velocity(deform, x2, dir).ok_or(x2)?;
         let x3 = x + k2.0 * (0.75 * h);
         *deformer_evals += 1;
-        let k3 = velocity(deform, x3, dir)?;
+        let k3 = velocity(deform, x3, dir).ok_or(x3)?;
         let xn = x + (k1.0 * (2.0 / 9.0) + k2.0 * (1.0 / 3.0) + k3.0 * (4.0 / 9.0)) * h;
         *deformer_evals += 1;
-        let k4 = velocity(deform, xn, dir)?;
+        let k4 = velocity(deform, xn, dir).ok_or(xn)?;
         let err = ((k1.0 * (-5.0 / 72.0)
             + k2.0 * (1.0 / 12.0)
             + k3.0 * (1.0 / 9.0)
@@ -234,7 +236,7 @@ fn integrate(
         }
         h *= factor;
     }
-    Some(Integrated {
+    Ok(Integrated {
         x,
         t,
         k_end: Some(k1),
@@ -406,7 +408,7 @@ fn trace_curve(
                     return out;
                 }
                 let Some(k1) = f_here else {
-                    return folded(out);
+                    return folded(out, x);
                 };
                 let from = StepStart {
                     x,
@@ -418,7 +420,7 @@ fn trace_curve(
                 (from, step_length(d, prev_step, near, step_scale * d))
             }
         };
-        let Some(end) = integrate(
+        let end = match integrate(
             deform,
             dir,
             &from,
@@ -426,8 +428,9 @@ fn trace_curve(
             integrator,
             rk_tol(from.t),
             (&mut h_last, &mut out.deformer_evals),
-        ) else {
-            return folded(out);
+        ) {
+            Ok(end) => end,
+            Err(at) => return folded(out, at),
         };
         (x, t, f_here) = (end.x, end.t, end.k_end);
         if bracket.is_some() {

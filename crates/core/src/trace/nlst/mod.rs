@@ -69,7 +69,8 @@ impl NlstSettings {
 pub struct NlstResult {
     /// Distance along the straight deformed ray where the trace stopped.
     pub t: f32,
-    /// The undeformed point reached (the hit point for a hit).
+    /// The undeformed point reached: the hit point for a hit, the point where `det J ≤ 0` was
+    /// met for a fold-over.
     pub x_hat: Vec3,
     /// Why it stopped ([`Termination::FoldOver`] with `fold_over` set at a fold-over).
     pub termination: Termination,

@@ -64,8 +64,9 @@ pub(crate) struct PixelTrace {
     pub evals: u32,
     /// Evaluations of D and J.
     pub deformer_evals: u64,
-    /// Hull intervals whose trace stopped at a fold-over.
-    pub fold_overs: u32,
+    /// The first point of the curve where an interval's trace stopped at a fold-over
+    /// (`det J ≤ 0`), if any.
+    pub fold_at: Option<Vec3>,
     /// The linearization error of the first interval's start point, in pixels (0 without one).
     pub start_error: f32,
 }
@@ -131,7 +132,7 @@ impl<'a> CurvedRays<'a> {
             termination: Termination::Miss,
             evals: 0,
             deformer_evals: 0,
-            fold_overs: 0,
+            fold_at: None,
             start_error: 0.0,
         };
         let PixelScratch {
@@ -221,7 +222,7 @@ impl<'a> CurvedRays<'a> {
             out.evals += r.sdf_evals;
             out.deformer_evals += u64::from(r.deformer_evals);
             if r.fold_over {
-                out.fold_overs += 1;
+                out.fold_at.get_or_insert(r.x_hat);
             }
             out.termination = r.termination;
             if r.termination == Termination::Hit {

@@ -34,7 +34,9 @@ pub struct NlstStats {
     pub hull_triangles: u32,
     /// Evaluations of D and J by the primary traces, all pixels.
     pub deformer_evals_total: u64,
-    /// Pixels whose trace stopped at a fold-over (counted as misses).
+    /// Pixels whose traced path met a fold of the deformation (`det J ≤ 0`): the traces that
+    /// stopped at a fold-over (counted as fold-over failures) and the hits on folded space
+    /// (counted as hits); [`Render::fold`] says which pixels and which deformer.
     pub fold_over_pixels: u32,
     /// Per pixel, the linearization error E(p) = |D(D̃⁻¹(p)) − p| of the first hull entry's start
     /// point (after Newton refinement when that is on), in pixels (the pixel footprint at the
@@ -94,65 +96,80 @@ pub fn render_curved(
         .zip(out.evals.par_chunks_mut(w as usize))
         .zip(out.shading_evals.par_chunks_mut(w as usize))
         .zip(out.termination.par_chunks_mut(w as usize))
+        .zip(out.fold.par_chunks_mut(w as usize))
         .zip(start_error.par_chunks_mut(w as usize))
         .enumerate()
-        .for_each(|(j, (((((color, depth), evals), shading), term), err))| {
-            if control.cancelled() {
-                return;
-            }
-            let mut e1 = program.evaluator::<1>();
-            let mut e4 = program.evaluator::<4>();
-            let mut edits_eval = edits.map(|p| p.evaluator::<1>());
-            let mut field = CurveField {
-                base: &mut e1,
-                edits: edits_eval.as_mut(),
-                edits_lipschitz: edits.map_or(0.0, |p| p.lipschitz),
-            };
-            let mut gap_eval = edits.map(gap_evaluator);
-            let mut scratch = PixelScratch::default();
-            let mut row_deformer = 0u64;
-            for i in 0..w as usize {
-                let dir = rays.direction(i as u32, j as u32);
-                let traced = curved.trace(&mut field, gap_eval.as_mut(), &mut scratch, dir);
-                evals[i] += traced.evals;
-                row_deformer += traced.deformer_evals;
-                if traced.fold_overs > 0 {
-                    folds.fetch_add(traced.fold_overs, Ordering::Relaxed);
+        .for_each(
+            |(j, ((((((color, depth), evals), shading), term), fold), err))| {
+                if control.cancelled() {
+                    return;
                 }
-                term[i] = traced.termination;
-                err[i] = traced.start_error;
-                let Some(r) = traced.found else {
-                    color[i] = background(&light, dir);
-                    continue;
+                let mut e1 = program.evaluator::<1>();
+                let mut e4 = program.evaluator::<4>();
+                let mut edits_eval = edits.map(|p| p.evaluator::<1>());
+                let mut field = CurveField {
+                    base: &mut e1,
+                    edits: edits_eval.as_mut(),
+                    edits_lipschitz: edits.map_or(0.0, |p| p.lipschitz),
                 };
-                depth[i] = r.t;
-                let p = origin + dir * r.t;
-                let footprint = rays.pixel_angle() * r.t;
-                let step = (0.5 * footprint).max(1e-5 * size);
-                let e = deform.eval(r.x_hat);
-                row_deformer += 1;
-                let n = if field.edits.is_some() {
-                    edited_normal(&mut field, deform, r.x_hat, p, step, &mut row_deformer)
-                } else {
-                    let g = e4.gradient(r.x_hat, step);
-                    e.jacobian.inverse().transpose() * g
+                let mut gap_eval = edits.map(gap_evaluator);
+                let mut scratch = PixelScratch::default();
+                let mut row_deformer = 0u64;
+                for i in 0..w as usize {
+                    let dir = rays.direction(i as u32, j as u32);
+                    let traced = curved.trace(&mut field, gap_eval.as_mut(), &mut scratch, dir);
+                    evals[i] += traced.evals;
+                    row_deformer += traced.deformer_evals;
+                    term[i] = traced.termination;
+                    err[i] = traced.start_error;
+                    let mut fold_at = traced.fold_at;
+                    let found = traced.found;
+                    let e = found.map(|r| {
+                        row_deformer += 1;
+                        deform.eval(r.x_hat)
+                    });
+                    if let (Some(r), Some(e)) = (found, e)
+                        && e.is_fold_over()
+                    {
+                        // The hit lies in folded space: the J evaluated for its normal says so.
+                        fold_at.get_or_insert(r.x_hat);
+                    }
+                    if let Some(at) = fold_at {
+                        row_deformer += 1;
+                        fold[i] = Some(deform.fold_layer(at) as u32);
+                        folds.fetch_add(1, Ordering::Relaxed);
+                    }
+                    let (Some(r), Some(e)) = (found, e) else {
+                        color[i] = background(&light, dir);
+                        continue;
+                    };
+                    depth[i] = r.t;
+                    let p = origin + dir * r.t;
+                    let footprint = rays.pixel_angle() * r.t;
+                    let step = (0.5 * footprint).max(1e-5 * size);
+                    let n = if field.edits.is_some() {
+                        edited_normal(&mut field, deform, r.x_hat, p, step, &mut row_deformer)
+                    } else {
+                        let g = e4.gradient(r.x_hat, step);
+                        e.jacobian.inverse().transpose() * g
+                    }
+                    .normalize_or(-dir);
+                    let albedo = field.value_color(r.x_hat, p).1;
+                    let mut shading_field = DeformedShadingField {
+                        field: &mut field,
+                        deform,
+                        guess: r.x_hat,
+                        last: f32::MAX,
+                        hull: Some((hull, &bvh)),
+                    };
+                    let (c, se) = shade(&mut shading_field, &light, &scale, p, n, albedo, dir);
+                    color[i] = c;
+                    shading[i] = se + 5;
                 }
-                .normalize_or(-dir);
-                let albedo = field.value_color(r.x_hat, p).1;
-                let mut shading_field = DeformedShadingField {
-                    field: &mut field,
-                    deform,
-                    guess: r.x_hat,
-                    last: f32::MAX,
-                    hull: Some((hull, &bvh)),
-                };
-                let (c, se) = shade(&mut shading_field, &light, &scale, p, n, albedo, dir);
-                color[i] = c;
-                shading[i] = se + 5;
-            }
-            deformer_total.fetch_add(row_deformer, Ordering::Relaxed);
-            control.row_done();
-        });
+                deformer_total.fetch_add(row_deformer, Ordering::Relaxed);
+                control.row_done();
+            },
+        );
     let stats = NlstStats {
         hull_triangles: hull.triangle_count() as u32,
         deformer_evals_total: deformer_total.into_inner(),

@@ -426,34 +426,61 @@ fn eval_skin(o: u32, p: vec3<f32>) -> Evaluation {
 
 // D = Dₙ ∘ … ∘ D₁ of the first `layer_count` layers at `point`: the position and J = Jₙ(xₙ₋₁) ⋯ J₁(x̂),
 // as `DeformerStack::eval`.
+// Layer `l` of the stack, on its own, at `position`.
+fn layer_eval(l: u32, position: vec3<f32>) -> Evaluation {
+    let layer = layers[l];
+    var e = Evaluation(position, IDENTITY);
+    switch layer.kind {
+        case DEFORM_TWIST: {
+            e = eval_twist(layer.offset, position);
+        }
+        case DEFORM_BEND: {
+            e = eval_bend(layer.offset, position);
+        }
+        case DEFORM_KELVINLET_GRAB, DEFORM_KELVINLET_TWIST, DEFORM_KELVINLET_SCALE,
+            DEFORM_KELVINLET_PINCH: {
+            e = eval_kelvinlet(layer.kind, layer.offset, position);
+        }
+        case DEFORM_FFD: {
+            e = eval_ffd(layer.offset, position);
+        }
+        case DEFORM_SKIN: {
+            e = eval_skin(layer.offset, position);
+        }
+        default: {}
+    }
+    return e;
+}
+
 fn stack_eval(point: vec3<f32>, layer_count: u32) -> Evaluation {
     var position = point;
     var jacobian = IDENTITY;
     for (var l = 0u; l < layer_count; l++) {
-        let layer = layers[l];
-        var e = Evaluation(position, IDENTITY);
-        switch layer.kind {
-            case DEFORM_TWIST: {
-                e = eval_twist(layer.offset, position);
-            }
-            case DEFORM_BEND: {
-                e = eval_bend(layer.offset, position);
-            }
-            case DEFORM_KELVINLET_GRAB, DEFORM_KELVINLET_TWIST, DEFORM_KELVINLET_SCALE,
-                DEFORM_KELVINLET_PINCH: {
-                e = eval_kelvinlet(layer.kind, layer.offset, position);
-            }
-            case DEFORM_FFD: {
-                e = eval_ffd(layer.offset, position);
-            }
-            case DEFORM_SKIN: {
-                e = eval_skin(layer.offset, position);
-            }
-            default: {}
-        }
+        let e = layer_eval(l, position);
         // D = Dₙ ∘ … ∘ D₁: J = Jₙ(xₙ₋₁) ⋯ J₁(x̂), as `DeformerStack::eval`.
         position = e.position;
         jacobian = e.jacobian * jacobian;
     }
     return Evaluation(position, jacobian);
+}
+
+// `DeformerStack::fold_layer`: the first layer whose own det J ≤ 0 (or NaN) at the point it
+// receives, else the one with the smallest det.
+fn stack_fold_layer(point: vec3<f32>, layer_count: u32) -> u32 {
+    var position = point;
+    var smallest = 0u;
+    var smallest_det = 3.4e38;
+    for (var l = 0u; l < layer_count; l++) {
+        let e = layer_eval(l, position);
+        let det = dot(e.jacobian[2], cross(e.jacobian[0], e.jacobian[1]));
+        if det != det || det <= 0.0 {
+            return l;
+        }
+        if det < smallest_det {
+            smallest = l;
+            smallest_det = det;
+        }
+        position = e.position;
+    }
+    return smallest;
 }
