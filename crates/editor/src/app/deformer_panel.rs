@@ -132,7 +132,7 @@ pub fn add_deformer(scene: &mut Scene, state: &mut EditorState, kind: DeformerKi
 }
 
 /// One row's kind and short summary.
-fn summary(deformer: &Deformer) -> String {
+pub(super) fn summary(deformer: &Deformer) -> String {
     let v = |v: Vec3| format!("({:.2}, {:.2}, {:.2})", v.x, v.y, v.z);
     match deformer {
         Deformer::Twist(t) => format!("Twist {:.1}°/unit about {}", t.rate.to_degrees(), v(t.axis)),

@@ -282,7 +282,7 @@ impl eframe::App for SinewApp {
             ));
         });
         egui::Panel::bottom("status bar").show(ui, |ui| {
-            status_bar::status_bar_ui(ui, &self.runtime.viewport, &self.state);
+            status_bar::status_bar_ui(ui, &self.runtime.viewport, &self.state, &self.project.scene);
         });
         if self.state.persisted.panels.timeline {
             egui::Panel::bottom("timeline").show(ui, |ui| {

@@ -246,6 +246,7 @@ fn frame_of(
     if job.request.overlays.hull {
         overlay.hull = hull.map(|h| wires.wire(h));
     }
+    overlay.folds = super::overlays::fold::folds(render, job.request.scene.as_deref());
     RenderedFrame {
         request: job.id,
         image,

@@ -1,9 +1,11 @@
-//! The status bar: backend, frame time, refinement level, S evaluations per pixel, and the
-//! latest notice or renderer error.
+//! The status bar: backend, frame time, refinement level, S evaluations per pixel, a fold
+//! warning naming the deformers that fold space on the shape, and the latest notice or renderer
+//! error.
 
 use super::editor_state::EditorState;
 use super::viewport::ViewportRuntime;
 use eframe::egui;
+use sinew_core::scene::Scene;
 
 /// The CPU backend, e.g. "CPU, 2 threads" (the GPU viewport names its adapter).
 pub fn backend_text() -> String {
@@ -14,8 +16,14 @@ pub fn backend_text() -> String {
     )
 }
 
-/// Draws the status bar.
-pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &EditorState) {
+/// Draws the status bar; `scene` is the project's, whose deformer panel numbers the fold
+/// warning's deformers.
+pub fn status_bar_ui(
+    ui: &mut egui::Ui,
+    viewport: &ViewportRuntime,
+    state: &EditorState,
+    scene: &Scene,
+) {
     ui.horizontal(|ui| {
         ui.label(viewport.backend_text());
         ui.separator();
@@ -35,6 +43,10 @@ pub fn status_bar_ui(ui: &mut egui::Ui, viewport: &ViewportRuntime, state: &Edit
                 if let Some(evals) = shown.evals_per_pixel {
                     ui.separator();
                     ui.label(format!("{evals:.1} S evals/px"));
+                }
+                if let Some(warning) = super::overlays::fold::warning(&shown.overlay.folds, scene) {
+                    ui.separator();
+                    ui.colored_label(ui.visuals().warn_fg_color, warning);
                 }
             }
             None => {

@@ -12,6 +12,7 @@ mod xvfb;
 mod deformer_panel_ui;
 mod editor_ui;
 mod files_ui;
+mod fold_ui;
 mod gpu_viewport_ui;
 mod kelvinlet_ui;
 mod overlays_ui;

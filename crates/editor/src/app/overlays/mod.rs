@@ -2,12 +2,14 @@
 //! corner): the S-evaluation heatmap and the termination reasons (images the render worker
 //! colours from its per-pixel counts), the ground grid (composited by the worker, hidden behind
 //! the surface by the traced depth), and, drawn with egui's painter over the image, the hull
-//! wireframe, brush bounds, the selection, the 3D cursor and the world axes.
+//! wireframe, brush bounds, the selection, the 3D cursor and the world axes. Pixels where the
+//! deformation folds space on the traced path are always tinted ([`fold`]).
 //!
 //! The toggles are editor state, persisted with the panels through eframe; never in the scene.
 
 mod bounds;
 mod cursor;
+pub mod fold;
 mod grid;
 mod heatmap;
 mod hull;
@@ -85,11 +87,14 @@ pub struct FrameOverlay {
     pub reasons: [u64; 5],
     /// The hull's edges, when the hull overlay is on and the method has a hull.
     pub hull: Option<Arc<HullWire>>,
+    /// The deformers that fold space on the traced paths, for the status bar's warning.
+    pub folds: Vec<fold::Fold>,
 }
 
 /// The viewport image for `overlays` from a finished `render` seen through `camera` (worker
 /// side): the shaded colours, the heatmap or the termination colours, with the grid composited
-/// where it lies in front of the surface; and what the legends need.
+/// where it lies in front of the surface, and the folded pixels tinted; and what the legends
+/// need.
 pub fn worker_image(
     render: &Render,
     camera: &sinew_core::camera::Camera,
@@ -112,12 +117,14 @@ pub fn worker_image(
     // The diagnostic images stay unmixed, so their colours read straight off the legend.
     if overlays.grid && !overlays.heatmap && !overlays.termination {
         grid::composite(&mut rgb, render, camera);
+        fold::tint(&mut rgb, render);
     }
     let image = egui::ColorImage::from_rgb([render.width as usize, render.height as usize], &rgb);
     let overlay = FrameOverlay {
         heat_max,
         reasons,
         hull: None,
+        folds: Vec::new(),
     };
     (image, overlay)
 }
