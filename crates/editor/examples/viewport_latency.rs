@@ -23,6 +23,7 @@ fn main() {
             width: 800,
             height: 600,
             overlays: Overlays::default().for_worker(),
+            weights_view: None,
         });
         loop {
             match worker.recv_timeout(Duration::from_secs(120)) {

@@ -170,6 +170,11 @@ impl SinewApp {
         &self.runtime.sculpt
     }
 
+    /// The rigging modes' runtime (the skin's weights among it).
+    pub fn rig(&self) -> &rig::Rig {
+        &self.runtime.rig
+    }
+
     /// The transform tools, to pick a tool or mirror axis.
     pub fn sculpt_mut(&mut self) -> &mut transform::Sculpt {
         &mut self.runtime.sculpt
@@ -306,7 +311,8 @@ impl eframe::App for SinewApp {
                 .resizable(true)
                 .default_size(280.0)
                 .show(ui, |ui| {
-                    properties::properties_ui(ui, &mut self.project.scene, &mut self.state);
+                    let (scene, state) = (&mut self.project.scene, &mut self.state);
+                    properties::properties_ui(ui, scene, state, self.runtime.rig.weights_mut());
                 });
         }
         if self.state.persisted.panels.deformers {
@@ -374,6 +380,8 @@ impl eframe::App for SinewApp {
         }
         let (scene, state) = (&self.project.scene, &self.state);
         self.runtime.sculpt.end_frame(scene, state, interacting);
+        let weights_view = self.runtime.rig.weights_view();
+        self.runtime.viewport.set_weights_view(weights_view);
         self.runtime
             .viewport
             .request(&self.project.scene, &self.state);

@@ -7,18 +7,25 @@ use super::brush_path::brush;
 use super::check::commit_brush;
 use super::editor_state::EditorState;
 use super::outliner::{OPS, display_name};
+use super::rig::weights::Weights;
 use eframe::egui;
 use glam::Vec3;
 use sinew_core::brush::{Brush, Shape};
 use sinew_core::scene::Scene;
 use sinew_core::validate::ValidationError;
 
-/// Draws the panel; a valid edit goes into `scene`, a refused one into `state.field_error`.
-pub fn properties_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut EditorState) {
+/// Draws the panel; a valid edit goes into `scene`, a refused one into `state.field_error`. In
+/// the rigging modes it shows the skeleton and its `weights`.
+pub fn properties_ui(
+    ui: &mut egui::Ui,
+    scene: &mut Scene,
+    state: &mut EditorState,
+    weights: &mut Weights,
+) {
     ui.heading("Properties");
     ui.separator();
     let Some(path) = state.selection.clone() else {
-        if super::rig::panel::skeleton_panel_ui(ui, scene, state) {
+        if super::rig::panel::skeleton_panel_ui(ui, scene, state, weights) {
             return;
         }
         ui.label("Nothing selected: click a brush in the outliner, or add one with Shift+A.");

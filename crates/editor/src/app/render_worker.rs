@@ -9,9 +9,9 @@
 //! every frame, still sees a new image every preview instead of none. The worker then skips
 //! straight to the newest request waiting.
 
-use super::overlays::{FrameOverlay, Overlays, WireCache, worker_image};
+use super::overlays::{FrameOverlay, Overlays, WeightsView, WireCache, worker_image};
 use sinew_core::camera::Camera;
-use sinew_core::deform::{Deformer, SharedWeights};
+use sinew_core::deform::{Deformer, DeformerStack, SharedWeights};
 use sinew_core::hull::HullMesh;
 use sinew_core::image::Render;
 use sinew_core::live::{
@@ -47,6 +47,9 @@ pub struct RenderRequest {
     /// The overlays the worker draws ([`Overlays::for_worker`]): a change of these alone
     /// recolours the last full-resolution render without tracing again.
     pub overlays: Overlays,
+    /// The weights view: the surface coloured by one bone's weight (a change of it alone
+    /// recolours too).
+    pub weights_view: Option<WeightsView>,
 }
 
 impl RenderRequest {
@@ -229,7 +232,10 @@ struct LastFull {
     hull: Option<Arc<HullMesh>>,
 }
 
-/// The frame of `render` for `job` at `downscale`, coloured for the job's overlays.
+/// The frame of `render` for `job` at `downscale`, coloured for the job's overlays (and its
+/// weights view, whose undeformed points go back through `stack`: the drawn deformers, `None`
+/// for an undeformed view).
+#[allow(clippy::too_many_arguments)]
 fn frame_of(
     job: &Job,
     render: &Render,
@@ -238,11 +244,14 @@ fn frame_of(
     method: &'static str,
     hull: Option<&Arc<HullMesh>>,
     wires: &mut WireCache,
+    stack: Option<&DeformerStack>,
 ) -> RenderedFrame {
     let pixels = (render.width as usize * render.height as usize).max(1);
     let evals: u64 = render.evals.iter().map(|&e| u64::from(e)).sum();
     // A preview is traced through the same camera at a smaller size.
-    let (image, mut overlay) = worker_image(render, &job.request.camera, job.request.overlays);
+    let weights = job.request.weights_view.as_ref().map(|view| (view, stack));
+    let (image, mut overlay) =
+        worker_image(render, &job.request.camera, job.request.overlays, weights);
     if job.request.overlays.hull {
         overlay.hull = hull.map(|h| wires.wire(h));
     }
@@ -288,6 +297,7 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
                 let view = full_view(&job.request, c.method);
                 last.hull = shown_hull(c, hulls, &view, true, &job.cancel);
             }
+            let stack = stages.current.as_ref().and_then(deformed_stack);
             let frame = frame_of(
                 &job,
                 &last.render,
@@ -296,6 +306,7 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
                 last.method,
                 last.hull.as_ref(),
                 &mut wires,
+                stack,
             );
             last.request = job.request.clone();
             if events.send(WorkerEvent::Frame(frame)).is_err() {
@@ -362,6 +373,7 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
                         method,
                         hull.as_ref(),
                         &mut wires,
+                        deformed_stack(c),
                     );
                     if downscale == 1 {
                         last_full = Some(LastFull {
@@ -392,6 +404,11 @@ fn worker_loop(jobs: &Receiver<Job>, events: &Sender<WorkerEvent>, repaint: &dyn
             }
         }
     }
+}
+
+/// The deformers `c` is drawn through, `None` when it is sphere-traced undeformed.
+fn deformed_stack(c: &Compiled) -> Option<&DeformerStack> {
+    (c.method != Method::Undeformed).then_some(&c.compiled.stack)
 }
 
 /// The full-resolution view of `request` drawn with `method`.
@@ -460,7 +477,7 @@ pub(super) fn prepare(scene: &Scene) -> Result<(Method, Scene, Vec<SharedWeights
         return Ok((Method::Undeformed, plain, Vec::new()));
     }
     let weights = scene_weights(scene, default_cache_dir().as_deref(), &mut |_| {})
-        .map_err(|e| format!("could not compute the skinning weights: {e}"))?;
+        .map_err(|e| super::rig::weights::explain(&e, scene))?;
     Ok((
         Method::Nlst(NlstSettings::default()),
         scene.clone(),
@@ -557,6 +574,7 @@ mod tests {
             width: size,
             height: size,
             overlays: Overlays::default().for_worker(),
+            weights_view: None,
         }
     }
 
@@ -669,6 +687,7 @@ mod tests {
             width: 32,
             height: 32,
             overlays: Overlays::default(),
+            weights_view: None,
         });
         let Some(WorkerEvent::Frame(f)) = worker.recv_timeout(Duration::from_secs(10)) else {
             panic!("no frame")

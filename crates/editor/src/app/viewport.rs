@@ -6,7 +6,9 @@
 use super::actions::Action;
 use super::editor_state::EditorState;
 use super::gpu_viewport::GpuViewport;
-use super::overlays::{self, BoundsCache, FrameOverlay, PaintInput, Projection, place_cursor};
+use super::overlays::{
+    self, BoundsCache, FrameOverlay, PaintInput, Projection, WeightsView, place_cursor,
+};
 use super::pick::{
     PickAnswer, PickPurpose, PickRequest, Picker, pick_now, pixel_at, selection_action,
 };
@@ -61,6 +63,8 @@ pub struct ViewportRuntime {
     cpu_overlay: bool,
     /// Why the GPU viewport stopped (its device faulted): the CPU worker draws from then on.
     gpu_failed: Option<String>,
+    /// The weights view the rigging modes ask for (the CPU worker colours it).
+    weights_view: Option<WeightsView>,
 }
 
 impl ViewportRuntime {
@@ -80,6 +84,7 @@ impl ViewportRuntime {
             gpu: None,
             cpu_overlay: false,
             gpu_failed: None,
+            weights_view: None,
         }
     }
 
@@ -234,7 +239,9 @@ impl ViewportRuntime {
         let overlays = state.persisted.overlays.for_worker();
         // The diagnostic images are coloured from per-pixel counts the GPU viewport does not
         // read back: while one is on, the CPU worker draws.
-        self.cpu_overlay = self.gpu.is_some() && (overlays.heatmap || overlays.termination);
+        let weights_view = self.weights_view.clone();
+        self.cpu_overlay = self.gpu.is_some()
+            && (overlays.heatmap || overlays.termination || weights_view.is_some());
         if let Some(gpu) = self.gpu.as_mut().filter(|_| !self.cpu_overlay) {
             let drawn = state.drawn_scene(scene).map(Arc::new);
             gpu.request(drawn, camera, (width, height), overlays.hull);
@@ -246,6 +253,7 @@ impl ViewportRuntime {
                 && s.width == width
                 && s.height == height
                 && s.overlays == overlays
+                && s.weights_view == weights_view
                 && s.scene.as_deref() == drawn.as_ref()
         });
         if unchanged {
@@ -257,9 +265,15 @@ impl ViewportRuntime {
             width,
             height,
             overlays,
+            weights_view,
         };
         self.sent = Some(request.clone());
         self.worker.submit(request);
+    }
+
+    /// Colours the surface by a bone's weights from the next request on (`None`: shaded).
+    pub fn set_weights_view(&mut self, view: Option<WeightsView>) {
+        self.weights_view = view;
     }
 
     /// Blocks until every pick sent has its answer (applied by the next frame) or `timeout`

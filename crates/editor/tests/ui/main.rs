@@ -20,4 +20,5 @@ mod recovery_window;
 mod rig_ui;
 mod timeline_ui;
 mod transform_ui;
+mod weights_ui;
 mod window;

@@ -15,15 +15,18 @@ mod heatmap;
 mod hull;
 mod projection;
 mod termination;
+pub mod weights;
 
 pub use bounds::BoundsCache;
 pub use cursor::place_cursor;
 pub use hull::{HullWire, WireCache};
 pub use projection::Projection;
+pub use weights::WeightsView;
 
 use super::editor_state::EditorState;
 use eframe::egui;
 use serde::{Deserialize, Serialize};
+use sinew_core::deform::DeformerStack;
 use sinew_core::image::{Render, Termination};
 use sinew_core::scene::Scene;
 use std::sync::Arc;
@@ -92,13 +95,15 @@ pub struct FrameOverlay {
 }
 
 /// The viewport image for `overlays` from a finished `render` seen through `camera` (worker
-/// side): the shaded colours, the heatmap or the termination colours, with the grid composited
-/// where it lies in front of the surface, and the folded pixels tinted; and what the legends
-/// need.
+/// side): the shaded colours, the heatmap or the termination colours, or with a weights view
+/// (and the drawn deformer stack, `None` when undeformed) the surface coloured by a bone's
+/// weight, with the grid composited where it lies in front of the surface, and the folded pixels
+/// tinted; and what the legends need.
 pub fn worker_image(
     render: &Render,
     camera: &sinew_core::camera::Camera,
     overlays: Overlays,
+    weights: Option<(&WeightsView, Option<&DeformerStack>)>,
 ) -> (egui::ColorImage, FrameOverlay) {
     let heat_max = render.evals.iter().copied().max().unwrap_or(0);
     let mut reasons = [0u64; 5];
@@ -112,7 +117,11 @@ pub fn worker_image(
     } else if overlays.termination {
         termination::colours(render)
     } else {
-        render.to_srgb8()
+        let mut rgb = render.to_srgb8();
+        if let Some((view, stack)) = weights {
+            weights::colour(&mut rgb, render, camera, view, stack);
+        }
+        rgb
     };
     // The diagnostic images stay unmixed, so their colours read straight off the legend.
     if overlays.grid && !overlays.heatmap && !overlays.termination {
@@ -239,14 +248,19 @@ pub fn paint(ui: &mut egui::Ui, rect: egui::Rect, input: &PaintInput<'_>, cache:
         cursor::paint(painter, p, input.state.cursor);
     }
     if let Some((frame, _)) = input.frame {
-        // At the right edge, halfway down: clear of the caption, the axes and the toolbars.
-        let legend_at = egui::pos2(rect.right() - 10.0, rect.center().y + 90.0);
+        let legend_at = legend_corner(rect);
         if overlays.heatmap {
             heatmap::legend(ui, legend_at, frame.heat_max);
         } else if overlays.termination {
             termination::legend(ui, legend_at, &frame.reasons);
         }
     }
+}
+
+/// Where a legend's bottom-right corner goes over the viewport at `rect`: at the right edge,
+/// halfway down, clear of the caption, the axes and the toolbars.
+pub fn legend_corner(rect: egui::Rect) -> egui::Pos2 {
+    egui::pos2(rect.right() - 10.0, rect.center().y + 90.0)
 }
 
 /// A one-line note at the top of the viewport, under the caption, on a dark backing so it

@@ -17,8 +17,10 @@ mod joint_modal;
 pub mod panel;
 mod place;
 pub mod skeleton;
+pub mod weights;
 
 use super::editor_state::EditorState;
+use super::overlays::WeightsView;
 use super::pick::{PickPurpose, PickRequest, pick_now, pixel_at};
 use super::transform::math::View;
 use super::transform::{Outcome, Tool};
@@ -99,6 +101,10 @@ pub struct Rig {
     saved_notice: Option<Option<String>>,
     /// A drag of the joint rotation gizmo in progress.
     gizmo_drag: Option<joint_gizmo::JointDrag>,
+    /// The skin's weights: the computation in flight, the result and the weights view.
+    weights: weights::Weights,
+    /// The weights view drawn this frame.
+    weights_view: Option<WeightsView>,
 }
 
 /// The skin Tab and Ctrl+Tab act on: the deformer panel's selection if it is a skin, else the
@@ -116,6 +122,22 @@ impl Rig {
     /// The joint clicked last.
     pub fn active(&self) -> Option<JointId> {
         self.active
+    }
+
+    /// The skin's weights: the computation in flight and its result.
+    pub fn weights(&self) -> &weights::Weights {
+        &self.weights
+    }
+
+    /// The skin's weights, for the properties panel.
+    pub fn weights_mut(&mut self) -> &mut weights::Weights {
+        &mut self.weights
+    }
+
+    /// The weights view the viewport draws this frame (the selected bone's current weights,
+    /// while the view is on).
+    pub fn weights_view(&self) -> Option<WeightsView> {
+        self.weights_view.clone()
     }
 
     /// Switches modes on Tab (edit ↔ object; pose → edit) and Ctrl+Tab (pose ↔ object; edit →
@@ -288,6 +310,7 @@ impl Rig {
         let min = Vec2::new(rect.min.x, rect.min.y);
         let view = View::new(&camera, pixels, min, Vec2::new(rect.width(), rect.height()));
         self.view = Some((rect, view));
+        self.weights_frame(ui, rect, scene, state);
         let Some(id) = state.rig_mode.skin() else {
             return;
         };
@@ -375,6 +398,33 @@ impl Rig {
             let next = (mode != RigMode::Object).then_some(mode);
             self.switch(scene, state, next.or(Some(RigMode::Object)));
         }
+    }
+
+    /// Takes a finished weight computation (asking for frames while one runs), and shows the
+    /// weights view's legend when the view is drawn.
+    fn weights_frame(
+        &mut self,
+        ui: &mut egui::Ui,
+        rect: egui::Rect,
+        scene: &Scene,
+        state: &EditorState,
+    ) {
+        self.weights.poll();
+        if self.weights.is_running() {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(50));
+        }
+        self.weights_view = self.weights.view(scene, state);
+        let Some(view) = &self.weights_view else {
+            return;
+        };
+        let name = state
+            .rig_mode
+            .skin()
+            .and_then(|id| skeleton::skin(scene, id))
+            .and_then(|(_, skin)| skin.joints.get(view.joint))
+            .map_or(String::new(), |j| j.name.clone());
+        super::overlays::weights::legend(ui, super::overlays::legend_corner(rect), &name);
     }
 
     /// Selects `joint` alone, or with `add` (Shift) adds it to the selection or takes it out.

@@ -255,6 +255,16 @@ pub fn rename_joint(
     })
 }
 
+/// Sets skin `id`'s weight grid resolution (cells along the shape's longest axis), if the loader
+/// takes it.
+pub fn set_weight_resolution(
+    scene: &mut Scene,
+    id: DeformerId,
+    resolution: u32,
+) -> Result<(), ValidationError> {
+    commit_skin(scene, id, |skin| skin.weights.resolution = resolution)
+}
+
 /// The joints of `ids` none of whose ancestors is among them (turning or moving an ancestor
 /// carries its descendants already).
 fn topmost(skin: &Skin, ids: &BTreeSet<JointId>) -> Vec<usize> {
