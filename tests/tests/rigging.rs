@@ -357,10 +357,12 @@ fn the_skeleton_example_in_the_format_document_loads() {
 }
 
 /// nlst draws the tail-to-head pose: against the forward-deformed isosurface mesh (the ground
-/// truth's Newton continuation cannot referee a map that is not one-to-one), at the scene's own
-/// 64-cell hull. Bar: hit/miss mismatch ≤ 1 % and depth p99 ≤ 1 % of the diagonal (the mesh's own
-/// facetting at 128 cells is part of the difference). The default 32-cell hull misses the tail's
-/// arch, which the scene's `hull_resolution` exists to prevent.
+/// truth's Newton continuation cannot referee a map that is not one-to-one). Bar: hit/miss
+/// mismatch ≤ 1 % and depth p99 ≤ 1 % of the diagonal (the mesh's own facetting at 128 cells is
+/// part of the difference). The scene sets no hull resolution: the tail's tip is about half a
+/// default hull cell wide and bent far across one hull triangle, so the automatic choice
+/// (`CurveOptions::auto_hull_resolution`) builds a finer hull; a hull held at the default 32 cells
+/// misses the tail's arch.
 #[test]
 fn nlst_draws_the_tail_to_head_pose() {
     let mut scene = load("assets/deformed/creature-tail-to-head.ron");
@@ -374,21 +376,28 @@ fn nlst_draws_the_tail_to_head_pose() {
             .unwrap_or_else(|e| panic!("{}: {e}", method.name()))
     };
     let own = CurveOptions::for_scene(&scene);
-    assert_eq!(own.hull.resolution, 64);
+    assert!(own.auto_hull_resolution, "the scene chooses no resolution");
     let mesh = render(Method::Mesh { resolution: 128 }, &own);
     let nlst = render(Method::Nlst(NlstSettings::default()), &own);
-    let coarse = render(
-        Method::Nlst(NlstSettings::default()),
-        &CurveOptions::default(),
+    let fixed = CurveOptions::default().with_hull_resolution(own.hull.resolution);
+    let coarse = render(Method::Nlst(NlstSettings::default()), &fixed);
+    assert!(
+        nlst.triangles > 2 * coarse.triangles,
+        "the automatic choice built a finer hull: {} triangles against {} at {} cells",
+        nlst.triangles,
+        coarse.triangles,
+        own.hull.resolution
     );
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
     let score = accuracy_against(diagonal, &nlst.render, &mesh.render);
     let coarse_score = accuracy_against(diagonal, &coarse.render, &mesh.render);
     eprintln!(
-        "tail to head, nlst (64-cell hull) against the mesh: mismatch {:.3} %, p99 {:.3} %; \
-         with the default 32-cell hull: mismatch {:.3} %",
+        "tail to head, nlst (automatic hull, {} triangles) against the mesh: mismatch {:.3} %, \
+         p99 {:.3} %; with a 32-cell hull ({} triangles): mismatch {:.3} %",
+        nlst.triangles,
         score.mismatch_pct,
         100.0 * score.depth_p99_rel,
+        coarse.triangles,
         coarse_score.mismatch_pct
     );
     assert!(

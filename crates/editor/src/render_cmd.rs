@@ -9,7 +9,7 @@ use animation::{FrameRange, frame_file_name, pose};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sinew_core::deform::{Deformer, SharedWeights};
-use sinew_core::hull::{HullSettings, MAX_HULL_RESOLUTION};
+use sinew_core::hull::MAX_HULL_RESOLUTION;
 use sinew_core::image::heatmap;
 use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::{HULL_RESOLUTION_RANGE, Scene, check_resolution};
@@ -165,13 +165,14 @@ impl RenderArgs {
 
     fn curve_options(&self, scene: &Scene) -> CurveOptions {
         let scene_options = CurveOptions::for_scene(scene);
-        CurveOptions {
-            hull: HullSettings {
-                resolution: self.hull_res.unwrap_or(scene_options.hull.resolution),
-                ..scene_options.hull
-            },
+        let options = CurveOptions {
             subdivision_px: self.subdiv_px.max(0.0),
             subdivision_levels: self.subdiv_levels,
+            ..scene_options
+        };
+        match self.hull_res {
+            Some(resolution) => options.with_hull_resolution(resolution),
+            None => options,
         }
     }
 }

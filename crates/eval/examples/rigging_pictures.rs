@@ -69,17 +69,6 @@ fn weight_slice(scene: &Scene, weights: &GridWeights, joint: usize, at: Vec3) ->
 /// file's own pose).
 type Posed = (&'static str, &'static str, Option<(&'static str, f32)>);
 
-/// The curved methods' options: the tail-to-head pose needs a hull of 64 cells, since at the
-/// default 32 the tail's thin tip (radius 0.08) falls between hull cells and the deformed hull
-/// misses the tail's arch (see docs/rigging.md).
-fn curve_options(name: &str) -> CurveOptions {
-    let mut options = CurveOptions::default();
-    if name == "creature-tail-to-head" {
-        options.hull.resolution = 64;
-    }
-    options
-}
-
 fn save(path: &Path, w: u32, h: u32, rgb: &[u8]) -> anyhow::Result<()> {
     image::save_buffer(path, rgb, w, h, image::ExtendedColorType::Rgb8)?;
     println!("wrote {}", path.display());
@@ -131,7 +120,13 @@ fn main() -> anyhow::Result<()> {
         scene.render.width = 192;
         scene.render.height = 192;
         let method = Method::Nlst(NlstSettings::default());
-        let r = render_scene(&scene, method, &curve_options(name), &weights, &|_| {})?;
+        let r = render_scene(
+            &scene,
+            method,
+            &CurveOptions::for_scene(&scene),
+            &weights,
+            &|_| {},
+        )?;
         save(
             &out.join(format!("posed-{picture}.png")),
             192,
@@ -152,7 +147,7 @@ fn compare_tail_to_head(weights: &[sinew_core::deform::SharedWeights]) -> anyhow
     scene.render.hit_threshold = 0.005;
     scene.render.max_iterations = 1024;
     let diagonal = scene.compile()?.bounds.size().length() as f64;
-    let curve = curve_options("creature-tail-to-head");
+    let curve = CurveOptions::default();
     let render = |method: Method| {
         let start = Instant::now();
         let r = render_scene(&scene, method, &curve, weights, &|_| {});

@@ -51,13 +51,10 @@ impl Variant {
 
 fn curve(hull_res: u32, subdiv_px: f32) -> CurveOptions {
     CurveOptions {
-        hull: HullSettings {
-            resolution: hull_res,
-            ..HullSettings::default()
-        },
         subdivision_px: subdiv_px,
         ..CurveOptions::default()
     }
+    .with_hull_resolution(hull_res)
 }
 
 /// The sweep: every method of `sinew render` (except `volume`, which draws a density, not a

@@ -27,6 +27,7 @@
 mod budget;
 mod build;
 mod bvh;
+mod enclosure;
 mod grid;
 mod ray;
 mod subdivide;
@@ -41,6 +42,9 @@ pub use build::{
     build_hull_cancellable, extract_isosurface, extract_isosurface_cancellable,
 };
 pub use bvh::{BvhNode, HullBvh};
+pub use enclosure::{
+    ENCLOSURE_FRACTION, MAX_AUTO_HULL_RESOLUTION, enclosure_ratio, resolution_for_ratio,
+};
 pub use ray::{HullHit, HullInterval, intervals_from_hits};
 pub use subdivide::{SubdivisionCriterion, SubdivisionReport, linearization_error, subdivide};
 

@@ -9,6 +9,10 @@
 //!
 //! Each stage holds the key it was built for; asking for a stage whose key is unchanged returns
 //! the cached hull. [`HullBuilds`] counts the builds that really ran.
+//!
+//! With [`CurveOptions::auto_hull_resolution`], the undeformed hull's resolution is chosen from
+//! the deformed base hull ([`crate::hull::enclosure_ratio`]), again whenever the field or the
+//! deformers change; the base hull is kept beside a finer chosen one (`docs/hull.md`).
 
 use super::background::HullJob;
 use super::compiled::{CompiledScene, key_of};
@@ -16,7 +20,9 @@ use super::reuse::field_change_bound;
 use super::viewport::Viewport;
 use crate::bounds::Aabb;
 use crate::camera::Camera;
-use crate::hull::{Cancelled, HullError, HullMesh};
+use crate::hull::{
+    Cancelled, HullError, HullMesh, HullSettings, enclosure_ratio, resolution_for_ratio,
+};
 use crate::ir::Program;
 use crate::scene::Scene;
 use crate::trace::method::{
@@ -73,6 +79,11 @@ pub struct HullStages {
     reuses: u32,
     /// The undeformed curved hull being built in the background, if any.
     job: Option<HullJob>,
+    /// The undeformed curved hull at the starting resolution, kept for the automatic choice
+    /// ([`CurveOptions::auto_hull_resolution`]) while a finer one is drawn.
+    base: Option<Stage>,
+    /// The automatic choice: the key it was made for (field and deformers) and the resolution.
+    chosen: Option<(u64, u32)>,
 }
 
 impl HullStages {
@@ -90,6 +101,8 @@ impl HullStages {
             reuse_enclosing: false,
             reuses: 0,
             job: None,
+            base: None,
+            chosen: None,
         }
     }
 
@@ -172,17 +185,21 @@ impl HullStages {
         &mut self,
         scene: &CompiledScene,
     ) -> Result<Option<Stage>, HullError> {
+        // Never waits: without a base hull yet, the automatic choice starts at the base
+        // resolution, and is made once the base hull, built in the background, is in.
+        let mut settings = self.settings_for(scene, None)?;
         // A finished build installs first, so the cache check below can use it.
         if let Some(job) = &self.job
-            && (job.key() == self.undeformed_key(scene) || self.reuse_enclosing)
+            && (job.key() == self.undeformed_key(scene, &settings) || self.reuse_enclosing)
             && let Some(result) = job.take()
         {
             let job = self.job.take().expect("checked above");
             let (built_scene, program) = &*job.source;
             self.builds.in_background += 1;
             self.install_undeformed(job.key(), result?, built_scene, program);
+            settings = self.settings_for(scene, None)?;
         }
-        let (key, ready) = self.undeformed_curved_ready(scene);
+        let (key, ready) = self.undeformed_curved_ready(scene, &settings);
         if ready.is_some() {
             return Ok(ready);
         }
@@ -191,12 +208,7 @@ impl HullStages {
             .as_ref()
             .is_some_and(|job| job.key() == key || self.reuse_enclosing);
         if !keep_running {
-            self.job = Some(HullJob::start(
-                key,
-                &scene.scene,
-                &scene.program,
-                self.curve.hull,
-            ));
+            self.job = Some(HullJob::start(key, &scene.scene, &scene.program, settings));
         }
         Ok(None)
     }
@@ -262,29 +274,40 @@ impl HullStages {
         scene: &CompiledScene,
         cancelled: Cancelled<'_>,
     ) -> Result<Stage, HullError> {
-        let (key, ready) = self.undeformed_curved_ready(scene);
+        let settings = self.settings_for(scene, Some(cancelled))?;
+        let (key, ready) = self.undeformed_curved_ready(scene, &settings);
         if let Some(stage) = ready {
             return Ok(stage);
         }
-        let hull =
-            undeformed_curved_hull(&scene.scene, &scene.program, &self.curve.hull, cancelled)?;
+        let hull = undeformed_curved_hull(&scene.scene, &scene.program, &settings, cancelled)?;
         // A background build for an older field is of no use any more.
         self.job = None;
         Ok(self.install_undeformed(key, hull, &scene.scene, &scene.program))
     }
 
-    /// The stage key of `scene`'s undeformed curved hull.
-    fn undeformed_key(&self, scene: &CompiledScene) -> u64 {
+    /// The stage key of `scene`'s undeformed curved hull built with `settings`.
+    fn undeformed_key(&self, scene: &CompiledScene, settings: &HullSettings) -> u64 {
         key_of(|h| {
             scene.keys.undeformed.hash(h);
-            hash_hull_settings(&self.curve, h);
+            hash_hull_settings(settings, h);
         })
     }
 
-    /// `scene`'s undeformed curved hull key, and the cached stage that serves it: built for
-    /// that key, or kept because it provably still encloses the shape (counted in `reuses`).
-    fn undeformed_curved_ready(&mut self, scene: &CompiledScene) -> (u64, Option<Stage>) {
-        let key = self.undeformed_key(scene);
+    /// `scene`'s undeformed curved hull key for `settings`, and the cached stage that serves it:
+    /// built for that key, or kept because it provably still encloses the shape (counted in
+    /// `reuses`).
+    fn undeformed_curved_ready(
+        &mut self,
+        scene: &CompiledScene,
+        settings: &HullSettings,
+    ) -> (u64, Option<Stage>) {
+        let key = self.undeformed_key(scene, settings);
+        if self.undeformed.as_ref().is_none_or(|s| s.key != key)
+            && let Some(base) = self.base.as_ref().filter(|s| s.key == key)
+        {
+            // The choice came back to the base resolution: its hull is at hand.
+            self.undeformed = Some(base.clone());
+        }
         let kept = self.reuse_enclosing
             && self.undeformed.as_ref().is_some_and(|s| s.key != key)
             && self.still_encloses(scene);
@@ -295,6 +318,54 @@ impl HullStages {
             .filter(|stage| stage.key == key || kept)
             .cloned();
         (key, ready)
+    }
+
+    /// The hull settings `scene`'s undeformed curved hull is built with: the options' own, or,
+    /// with [`CurveOptions::auto_hull_resolution`] and deformers, the resolution the deformed
+    /// base hull needs to keep its gap to the shape ([`resolution_for_ratio`]). The base hull is
+    /// built here when `wait` allows (and cached); otherwise, until it is at hand, the base
+    /// settings. A hull kept during a drag keeps its resolution (no check per frame).
+    fn settings_for(
+        &mut self,
+        scene: &CompiledScene,
+        wait: Option<Cancelled<'_>>,
+    ) -> Result<HullSettings, HullError> {
+        let base = self.curve.hull;
+        if !self.curve.auto_hull_resolution || scene.stack.is_empty() {
+            return Ok(base);
+        }
+        let with = |resolution| HullSettings { resolution, ..base };
+        let base_key = self.undeformed_key(scene, &base);
+        let choice_key = key_of(|h| (base_key, scene.keys.deformers).hash(h));
+        if let Some((key, resolution)) = self.chosen
+            && (key == choice_key || self.reuse_enclosing && self.still_encloses(scene))
+        {
+            return Ok(with(resolution));
+        }
+        let at_hand = [&self.undeformed, &self.base]
+            .into_iter()
+            .flatten()
+            .find(|s| s.key == base_key)
+            .cloned();
+        let base_stage = match (at_hand, wait) {
+            (Some(stage), _) => stage,
+            (None, Some(cancelled)) => {
+                let hull = undeformed_curved_hull(&scene.scene, &scene.program, &base, cancelled)?;
+                self.builds.undeformed += 1;
+                Stage {
+                    key: base_key,
+                    hull: Arc::new(hull),
+                }
+            }
+            (None, None) => return Ok(base),
+        };
+        let (_, deformed) =
+            deformed_stage(&mut self.deformed, &mut self.builds, scene, &base_stage);
+        let ratio = enclosure_ratio(&deformed.hull, &scene.stack);
+        let resolution = resolution_for_ratio(base.resolution, ratio);
+        self.base = Some(base_stage);
+        self.chosen = Some((choice_key, resolution));
+        Ok(with(resolution))
     }
 
     /// Caches `hull`, built for `key` from `scene` compiled to `program`, as the undeformed
@@ -392,7 +463,7 @@ impl HullStages {
         let curve = &self.curve;
         let undeformed_key = key_of(|h| {
             scene.keys.undeformed.hash(h);
-            hash_hull_settings(curve, h);
+            hash_hull_settings(&curve.hull, h);
             // Debug text of f32 round-trips exactly: equal text, equal settings.
             format!("{settings:?}").hash(h);
         });
@@ -442,9 +513,9 @@ fn cached(
     Ok(stage)
 }
 
-fn hash_hull_settings(curve: &CurveOptions, h: &mut impl Hasher) {
-    curve.hull.resolution.hash(h);
-    curve.hull.margin.to_bits().hash(h);
+fn hash_hull_settings(settings: &HullSettings, h: &mut impl Hasher) {
+    settings.resolution.hash(h);
+    settings.margin.to_bits().hash(h);
 }
 
 fn hash_camera(camera: &Camera, h: &mut impl Hasher) {

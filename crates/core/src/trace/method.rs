@@ -81,6 +81,13 @@ pub struct CurveOptions {
     /// Most subdivision levels (each splits a triangle into up to four); at most
     /// [`MAX_SUBDIVISION_LEVELS`], which subdividing clamps to.
     pub subdivision_levels: u32,
+    /// Whether the curved methods choose the hull's resolution from the deformed shape: `hull`'s
+    /// resolution is then where they start, and a deformation that bends a thin part too far
+    /// across one hull triangle doubles it until the deformed hull keeps its gap to the shape
+    /// ([`crate::hull::enclosure_ratio`], up to [`crate::hull::MAX_AUTO_HULL_RESOLUTION`]). On by
+    /// default; off where a resolution is asked for (`render.hull_resolution`, `--hull-res`).
+    /// Volume mode keeps `hull`'s resolution.
+    pub auto_hull_resolution: bool,
 }
 
 /// Most hull subdivision levels: each level can multiply a triangle by four, so this bounds the
@@ -94,6 +101,7 @@ impl Default for CurveOptions {
             hull: HullSettings::default(),
             subdivision_px: 0.0,
             subdivision_levels: 4,
+            auto_hull_resolution: true,
         }
     }
 }
@@ -105,13 +113,20 @@ impl CurveOptions {
     }
 
     /// The default options with the scene's own hull resolution, when it sets one
-    /// (`render.hull_resolution`).
+    /// (`render.hull_resolution`, which turns the automatic choice off).
     pub fn for_scene(scene: &Scene) -> Self {
         let mut options = Self::default();
         if let Some(resolution) = scene.render.hull_resolution {
-            options.hull.resolution = resolution;
+            options = options.with_hull_resolution(resolution);
         }
         options
+    }
+
+    /// These options with the hull built at exactly `resolution` cells (no automatic choice).
+    pub fn with_hull_resolution(mut self, resolution: u32) -> Self {
+        self.hull.resolution = resolution;
+        self.auto_hull_resolution = false;
+        self
     }
 }
 
