@@ -499,6 +499,44 @@ fn gpu_errors_say_what_is_wrong() {
     );
 }
 
+/// `--antialias` on the GPU: both renders (the pixel centres and the 3×3 samples) run on the GPU
+/// and are resolved by the same [`antialiased`] as on the CPU, so the still keeps the parity bars
+/// (depth and counts are the pixel centres'; colours within the colour bar).
+#[test]
+fn antialiased_stills_match_the_cpu() {
+    use sinew_core::trace::antialias::antialiased;
+    type AnyError = Box<dyn std::error::Error>;
+    let (_gpu, renderer) = shared_renderer();
+    let mut scene = load("bent-bar");
+    scene.render.width = 48;
+    scene.render.height = 48;
+    let (method, curve) = (nlst(), CurveOptions::default());
+    let cpu = antialiased(&scene, 3, |s| -> Result<_, AnyError> {
+        Ok(render_scene(s, method, &curve, &[], &|_| {})?)
+    })
+    .unwrap();
+    let gpu = antialiased(&scene, 3, |s| -> Result<_, AnyError> {
+        Ok(renderer
+            .render(s, method, &curve, &[])?
+            .into_method_render(method))
+    })
+    .unwrap();
+    assert!(cpu.resolved_pixels > 0 && gpu.resolved_pixels > 0);
+    let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
+    let score = accuracy_against(diagonal, &gpu.render.render, &cpu.render.render);
+    println!(
+        "antialiased bent-bar: mismatch {:.4} %, depth p99 {:.5} %, PSNR {:.1} dB, resolved {} / {} pixels",
+        score.mismatch_pct,
+        100.0 * score.depth_p99_rel,
+        score.psnr_db,
+        gpu.resolved_pixels,
+        cpu.resolved_pixels
+    );
+    assert!(score.mismatch_pct <= 0.2, "{}", score.mismatch_pct);
+    assert!(score.depth_p99_rel <= 0.0005, "{}", score.depth_p99_rel);
+    assert!(score.psnr_db >= PSNR_DB, "{}", score.psnr_db);
+}
+
 /// The stress scene `name` at 64², with its authored hit threshold and iterations.
 fn stress(name: &str) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))

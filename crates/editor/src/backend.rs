@@ -9,7 +9,9 @@
 use anyhow::{Context, Result};
 use sinew_core::deform::SharedWeights;
 use sinew_core::scene::Scene;
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene};
+use sinew_core::trace::RenderControl;
+use sinew_core::trace::antialias::{Antialiased, antialiased, samples_that_fit};
+use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene_controlled};
 use sinew_gpu::{GpuContext, GpuRenderer};
 
 /// Where a render runs.
@@ -62,25 +64,27 @@ pub fn renderer(context: &GpuContext) -> Result<GpuRenderer<'_>> {
     GpuRenderer::new(context).context("could not set up the GPU renderer")
 }
 
-/// Renders `scene` with `method` on `gpu` when given, else on the CPU (`progress` gets the rows
-/// finished; the GPU reports none until the frame is done).
+/// Renders `scene` with `method` on `gpu` when given, else on the CPU, reporting rows to
+/// `control` (the GPU reports none until the frame is done) and stopping when it is cancelled.
 pub fn render(
     gpu: Option<&GpuRenderer<'_>>,
     scene: &Scene,
     method: Method,
     curve: &CurveOptions,
     weights: &[SharedWeights],
-    progress: &(dyn Fn(u32) + Sync),
+    control: &RenderControl<'_>,
 ) -> Result<MethodRender> {
     let Some(renderer) = gpu else {
-        return Ok(render_scene(scene, method, curve, weights, progress)?);
+        return Ok(render_scene_controlled(
+            scene, method, curve, weights, control,
+        )?);
     };
     if std::env::var_os(INJECT_DEVICE_LOSS).is_some() {
         renderer.context().device.destroy();
     }
     match renderer.render(scene, method, curve, weights) {
         Ok(frame) => {
-            progress(scene.render.height);
+            control.rows_finished(scene.render.height);
             Ok(frame.into_method_render(method))
         }
         Err(e) if e.is_device_fault() => {
@@ -88,10 +92,37 @@ pub fn render(
                 "the GPU failed ({}: {e}); rendering this frame on the CPU instead",
                 renderer.adapter_name()
             );
-            Ok(render_scene(scene, method, curve, weights, progress)?)
+            Ok(render_scene_controlled(
+                scene, method, curve, weights, control,
+            )?)
         }
         Err(e) => Err(e).with_context(|| format!("on the GPU ({})", renderer.adapter_name())),
     }
+}
+
+/// A still of `scene`: [`render`] at its size and, with `samples` above 1, antialiased from a
+/// `samples × samples` supersampled render on the same backend
+/// ([`sinew_core::trace::antialias`]); depth and counts stay those of the pixel centres.
+pub fn render_still(
+    gpu: Option<&GpuRenderer<'_>>,
+    scene: &Scene,
+    method: Method,
+    curve: &CurveOptions,
+    weights: &[SharedWeights],
+    samples: u32,
+    control: &RenderControl<'_>,
+) -> Result<Antialiased> {
+    antialiased(scene, samples, |s| {
+        render(gpu, s, method, curve, weights, control)
+    })
+}
+
+/// Rows a [`render_still`] of a `width × height` image reports in all: the image's and its
+/// sample render's.
+pub fn still_rows(width: u32, height: u32, samples: u32) -> u32 {
+    let k = samples_that_fit(width, height, samples);
+    let extra = if k > 1 { height * k } else { 0 };
+    height + extra
 }
 
 /// Set (to anything) in the environment, the GPU device is destroyed before each frame: how a

@@ -2,7 +2,8 @@
 //! rest surface skinned and animated).
 
 use anyhow::{Context, Result};
-use sinew_core::gltf::{ExportOptions, MAX_EXPORT_VERTICES, export_scene, save_glb};
+use sinew_core::deform::SharedWeights;
+use sinew_core::gltf::{ExportOptions, Exported, MAX_EXPORT_VERTICES, export_scene, save_glb};
 use sinew_core::rig::pose_scene;
 use sinew_core::scene::Scene;
 use std::path::PathBuf;
@@ -34,29 +35,51 @@ pub struct ExportArgs {
     skinned: bool,
 }
 
+/// The mesh `sinew export-mesh` writes for `scene` (loaded from `file`): posed by `clip` at
+/// `time` seconds when a time is given, the skins' weights from `weights`, polygonised by
+/// `options`. The editor's File → Export Mesh runs it too.
+pub(crate) fn mesh(
+    scene: &Scene,
+    file: &str,
+    clip: Option<&str>,
+    time: Option<f32>,
+    options: &ExportOptions,
+    weights: &mut dyn FnMut(&Scene) -> Result<Vec<SharedWeights>>,
+) -> Result<Exported> {
+    let mut scene = scene.clone();
+    if let Some(time) = time {
+        pose_scene(&mut scene, clip, time)
+            .with_context(|| format!("{file}: could not pose the scene"))?;
+    }
+    let weights = weights(&scene)?;
+    export_scene(&scene, &weights, options)
+        .with_context(|| format!("{file}: could not export the mesh"))
+}
+
 /// Runs `sinew export-mesh`.
 pub fn run(args: &ExportArgs) -> Result<()> {
     crate::outputs::check_distinct(&[("the scene", &args.scene)], &[("--out", &args.out)])?;
-    let mut scene = Scene::load(&args.scene)?;
+    let scene = Scene::load(&args.scene)?;
     let file = args.scene.display().to_string();
     let time = match (args.frame, args.time) {
         (Some(frame), _) => Some(scene.render.frame_time(frame)),
         (None, Some(time)) => Some(time),
         (None, None) => args.clip.as_ref().map(|_| 0.0),
     };
-    if let Some(time) = time {
-        pose_scene(&mut scene, args.clip.as_deref(), time)
-            .with_context(|| format!("{file}: could not pose the scene"))?;
-    }
-    let weights = crate::render_cmd::weights(&scene, &file)?;
     let options = ExportOptions {
         resolution: args.resolution,
         skinned: args.skinned,
         max_vertices: MAX_EXPORT_VERTICES,
     };
     let start = Instant::now();
-    let exported = export_scene(&scene, &weights, &options)
-        .with_context(|| format!("{file}: could not export the mesh"))?;
+    let exported = mesh(
+        &scene,
+        &file,
+        args.clip.as_deref(),
+        time,
+        &options,
+        &mut |s| crate::render_cmd::weights(s, &file),
+    )?;
     save_glb(&args.out, &exported.bytes)?;
     let mut what = format!(
         "{} vertices, {} triangles",

@@ -3,6 +3,7 @@
 
 pub mod app;
 mod backend;
+mod drawn;
 mod export_cmd;
 mod import_cmd;
 mod outputs;

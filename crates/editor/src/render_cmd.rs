@@ -2,18 +2,20 @@
 //! render it with the chosen method (one image or a numbered sequence), write the image and side
 //! outputs.
 
-mod animation;
+pub(crate) mod animation;
+pub(crate) mod shared;
 
 use crate::backend::{self, Backend};
-use animation::{FrameRange, frame_file_name, pose};
+use animation::{FrameRange, pose};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sinew_core::deform::{Deformer, SharedWeights};
+use sinew_core::deform::SharedWeights;
 use sinew_core::hull::MAX_HULL_RESOLUTION;
 use sinew_core::image::heatmap;
-use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::{HULL_RESOLUTION_RANGE, Scene, check_resolution};
-use sinew_core::trace::method::{CurveOptions, MAX_SUBDIVISION_LEVELS, Method, MethodRender};
+use sinew_core::trace::RenderControl;
+use sinew_core::trace::antialias::{Antialiased, DEFAULT_SAMPLES, MAX_SAMPLES};
+use sinew_core::trace::method::{CurveOptions, MAX_SUBDIVISION_LEVELS, Method};
 use sinew_core::trace::nlst::NlstSettings;
 use sinew_core::trace::volume::VolumeSettings;
 use sinew_core::validate::FieldPath;
@@ -104,6 +106,13 @@ pub struct RenderArgs {
     /// Runge–Kutta tolerance of `nlst`, as a fraction of the hit distance.
     #[arg(long)]
     rk_tol: Option<f32>,
+    /// Antialiasing: K×K samples per pixel where a pixel's samples disagree (silhouettes, shadow
+    /// and occlusion edges), 1 to 4; 1 turns it off. Depth, --stats, --heatmap and --error-map
+    /// stay per pixel centre. Costs about K² times the evaluations of a plain render; fewer samples
+    /// are taken where K times the size would pass 8192 pixels a side.
+    #[arg(long, value_name = "K", default_value_t = DEFAULT_SAMPLES,
+          value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SAMPLES)))]
+    antialias: u32,
     /// Also write the distance from the eye per pixel as a grayscale PFM (+inf for a miss).
     #[arg(long)]
     depth: Option<PathBuf>,
@@ -135,7 +144,7 @@ impl RenderArgs {
         }
         nlst.newton_start = !self.no_newton_start;
         let method = match self.method {
-            MethodName::Auto if moves_nothing(scene) => Method::Undeformed,
+            MethodName::Auto if crate::drawn::moves_nothing(scene) => Method::Undeformed,
             MethodName::Auto | MethodName::Nlst => Method::Nlst(nlst),
             MethodName::NlstPlus => Method::Nlst(NlstSettings {
                 rk_tolerance: nlst.rk_tolerance,
@@ -177,15 +186,6 @@ impl RenderArgs {
     }
 }
 
-/// Whether the scene's deformers leave every point in place: there are none, or all are skins at
-/// their rest pose.
-fn moves_nothing(scene: &Scene) -> bool {
-    scene.deformers.iter().all(|d| match d {
-        Deformer::Skin(skin) => skin.is_at_rest(),
-        _ => false,
-    })
-}
-
 /// A progress bar over `len` steps that stays hidden for the first second.
 fn delayed_bar(len: u64, template: &str) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
@@ -200,21 +200,13 @@ fn delayed_bar(len: u64, template: &str) -> ProgressBar {
 /// The weight fields of the scene's skins, from the cache or computed (with a progress bar when
 /// that takes over a second). `export-mesh` uses it too.
 pub(crate) fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
-    if !scene
-        .deformers
-        .iter()
-        .any(|d| matches!(d, Deformer::Skin(_)))
-    {
-        return Ok(Vec::new());
-    }
     let bar = delayed_bar(
         1000,
         "{spinner} skinning weights [{bar:40}] {percent} %, {eta} left",
     );
     let start = Instant::now();
     let mut shown = false;
-    let cache = default_cache_dir();
-    let weights = scene_weights(scene, cache.as_deref(), &mut |f| {
+    let weights = crate::drawn::weights(scene, &mut |f| {
         if !shown && start.elapsed() > Duration::from_secs(1) {
             shown = true;
             bar.set_draw_target(ProgressDrawTarget::stderr());
@@ -249,14 +241,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         (None, Some(time)) => Some(time),
         (None, None) => args.clip.as_ref().map(|_| 0.0),
     };
-    if let Some(time) = time {
-        pose(&mut scene, &file, args.clip.as_deref(), time)?;
-    }
-    let method = args.method(&scene)?;
-    if method == Method::Undeformed {
-        // The undeformed shape ignores the deformers: skins need no weights then.
-        scene.deformers.clear();
-    }
+    // The method first, on the posed scene; then the weights of what it draws.
+    let (scene, method) = shared::posed(&scene, &file, args.clip.as_deref(), time, &|s| {
+        args.method(s)
+    })?;
     let weights = weights(&scene, &file)?;
     let out = args
         .out
@@ -290,7 +278,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         crate::outputs::check_png_path(path)?;
     }
 
-    let rows = scene.render.height;
+    let rows = backend::still_rows(scene.render.width, scene.render.height, args.antialias);
     let bar = delayed_bar(
         rows as u64,
         "{spinner} rendering [{bar:40}] {pos}/{len} rows, {eta} left",
@@ -307,13 +295,14 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         bar.set_position(done as u64);
     };
     let curve = args.curve_options(&scene);
-    let result = backend::render(
+    let result = backend::render_still(
         renderer.as_ref(),
         &scene,
         method,
         &curve,
         &weights,
-        &progress,
+        args.antialias,
+        &RenderControl::new(&progress),
     )
     .with_context(|| format!("{file}: could not render with method {}", method.name()))?;
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -321,10 +310,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 
     let mut result = result;
     if args.debug_failures {
-        result.render.mark_failures();
+        result.render.render.mark_failures();
     }
-    let image = &result.render;
-    crate::outputs::write_png(&out, image.width, image.height, &image.to_srgb8())?;
+    shared::write_still(&out, &result)?;
+    let image = &result.render.render;
     if let Some(path) = &args.depth {
         crate::outputs::write_file(path, &image.depth_pfm())?;
     }
@@ -338,7 +327,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         crate::outputs::write_png(path, w, h, &rgb)?;
     }
     if let Some(path) = &args.error_map {
-        let errors = result.start_error.as_ref().with_context(|| {
+        let errors = result.render.start_error.as_ref().with_context(|| {
             format!(
                 "--error-map needs a curved method (nlst, nlst-plus, naive, small-step), not {}",
                 method.name()
@@ -378,8 +367,6 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
     if let Some((flag, _)) = single.iter().find(|(_, set)| *set) {
         anyhow::bail!("{flag} writes one file and cannot be used with --frames");
     }
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("could not create the folder {}", dir.display()))?;
     // Check the clip before computing weights, so a typo fails at once.
     pose(&mut scene.clone(), file, args.clip.as_deref(), 0.0)?;
     let weights = weights(&scene, file)?;
@@ -393,31 +380,34 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
             .progress_chars("=> "),
     );
     let start = Instant::now();
-    for frame in range.frames() {
-        let mut posed = scene.clone();
-        pose(
-            &mut posed,
-            file,
-            args.clip.as_deref(),
-            scene.render.frame_time(frame),
+    let mut render = |posed: &Scene, method: Method| -> Result<Antialiased> {
+        let mut still = backend::render_still(
+            renderer.as_ref(),
+            posed,
+            method,
+            &curve,
+            &weights,
+            args.antialias,
+            &RenderControl::silent(),
         )?;
-        let method = args.method(&posed)?;
-        let result = backend::render(renderer.as_ref(), &posed, method, &curve, &weights, &|_| {})
-            .with_context(|| {
-                format!(
-                    "{file}: could not render frame {frame} with method {}",
-                    method.name()
-                )
-            })?;
-        let mut result = result;
         if args.debug_failures {
-            result.render.mark_failures();
+            still.render.render.mark_failures();
         }
-        let image = &result.render;
-        let path = dir.join(frame_file_name(frame, range.last));
-        crate::outputs::write_png(&path, image.width, image.height, &image.to_srgb8())?;
-        bar.inc(1);
-    }
+        Ok(still)
+    };
+    shared::write_frames(
+        &scene,
+        file,
+        args.clip.as_deref(),
+        range,
+        dir,
+        &|s| args.method(s),
+        &mut render,
+        &mut |_| {
+            bar.inc(1);
+            true
+        },
+    )?;
     bar.finish_and_clear();
     eprintln!(
         "wrote {} frames to {} ({:.1} s)",
@@ -428,10 +418,11 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
     Ok(())
 }
 
-/// The `--stats` JSON: the render's summary plus what the method cost beyond S evaluations, and
-/// where it ran (`backend`, and the GPU `adapter`'s name when it ran there; the counts then
-/// come back from the GPU).
-fn stats_json(result: &MethodRender, wall_ms: f64, adapter: Option<&str>) -> Result<String> {
+/// The `--stats` JSON: the render's summary (per pixel centre) plus what the method cost beyond
+/// S evaluations, what antialiasing added, and where it ran (`backend`, and the GPU `adapter`'s
+/// name when it ran there; the counts then come back from the GPU).
+fn stats_json(still: &Antialiased, wall_ms: f64, adapter: Option<&str>) -> Result<String> {
+    let result = &still.render;
     let stats = result.render.stats(result.method.name(), wall_ms);
     let mut value = serde_json::to_value(&stats).context("could not encode the statistics")?;
     let extra = serde_json::json!({
@@ -442,6 +433,9 @@ fn stats_json(result: &MethodRender, wall_ms: f64, adapter: Option<&str>) -> Res
         "hull_triangles_before_subdivision": result.triangles_before_subdivision,
         "inverse_failures": result.inverse_failures,
         "fold_over_pixels": result.fold_over_pixels,
+        "antialias_samples": still.samples,
+        "antialias_resolved_pixels": still.resolved_pixels,
+        "antialias_sample_evals_total": still.sample_evals_total,
         "backend": if adapter.is_some() { "gpu" } else { "cpu" },
         "adapter": adapter,
     });

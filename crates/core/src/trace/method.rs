@@ -177,14 +177,26 @@ pub fn render_scene(
     weights: &[SharedWeights],
     progress: &(dyn Fn(u32) + Sync),
 ) -> Result<MethodRender, RenderError> {
-    let compiled = CompiledScene::new(scene, weights)?;
-    let mut hulls = HullStages::new(curve.clone());
-    let view = Viewport::of_scene(scene, method);
-    match CpuTracer.trace(&compiled, &mut hulls, &view, &RenderControl::new(progress)) {
+    match render_scene_controlled(scene, method, curve, weights, &RenderControl::new(progress)) {
         Ok(render) => Ok(render),
         Err(TraceError::Render(e)) => Err(e),
         Err(other) => unreachable!("an uncancelled CPU render fails only to build: {other}"),
     }
+}
+
+/// [`render_scene`] reporting to (and cancelled by) `control`: a cancelled render returns
+/// [`TraceError::Cancelled`], never a partial image.
+pub fn render_scene_controlled(
+    scene: &Scene,
+    method: Method,
+    curve: &CurveOptions,
+    weights: &[SharedWeights],
+    control: &RenderControl<'_>,
+) -> Result<MethodRender, TraceError> {
+    let compiled = CompiledScene::new(scene, weights)?;
+    let mut hulls = HullStages::new(curve.clone());
+    let view = Viewport::of_scene(scene, method);
+    CpuTracer.trace(&compiled, &mut hulls, &view, control)
 }
 
 /// Traces `view` of `scene` with `view.method` on the CPU, taking hulls from `hulls` and

@@ -1,6 +1,7 @@
 //! CPU tracers: plain sphere tracing of the undeformed field ([`sphere`]), shading shared by every
 //! tracer ([`shade`]), and the parallel image loop ([`mod@render`]).
 
+pub mod antialias;
 pub mod control;
 pub mod ground_truth;
 pub mod mesh;

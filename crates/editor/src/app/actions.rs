@@ -32,8 +32,8 @@ pub enum Action {
     SaveAs,
     /// Save to this file and make it the project's file.
     SaveAsPath(PathBuf),
-    /// Show the Export Render dialog.
-    ExportRender,
+    /// Show the Export dialog for a render, frames, or a mesh.
+    Export(super::export_render::ExportKind),
     /// Undo the last change.
     Undo,
     /// Redo the last undone change.
@@ -116,7 +116,7 @@ impl SinewApp {
                     .show(Purpose::SaveAs, dir, move || ctx.request_repaint());
             }
             Action::SaveAsPath(path) => self.save_or_notice(path),
-            Action::ExportRender => self.runtime.export.open(),
+            Action::Export(kind) => self.runtime.export.open(kind),
             Action::Undo => {
                 if self.history.undo(scene) {
                     state.forget_missing(scene);

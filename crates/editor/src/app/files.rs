@@ -67,6 +67,10 @@ pub enum DialogKind {
     SaveScene,
     /// Choose where to write a PNG image.
     SavePng,
+    /// Choose where to write a binary glTF mesh (`.glb`).
+    SaveGlb,
+    /// Pick the folder a frame sequence goes to.
+    PickFolder,
 }
 
 /// Shows the rfd dialog `kind` on a thread of its own, starting in `start_in`; the receiver gets
@@ -86,6 +90,8 @@ pub fn spawn_dialog(
                     rfd::FileDialog::new().add_filter("sinew scene", &["ron"])
                 }
                 DialogKind::SavePng => rfd::FileDialog::new().add_filter("PNG image", &["png"]),
+                DialogKind::SaveGlb => rfd::FileDialog::new().add_filter("binary glTF", &["glb"]),
+                DialogKind::PickFolder => rfd::FileDialog::new(),
             };
             if let Some(dir) = start_in {
                 dialog = dialog.set_directory(dir);
@@ -94,6 +100,8 @@ pub fn spawn_dialog(
                 DialogKind::OpenScene => dialog.pick_file(),
                 DialogKind::SaveScene => dialog.set_file_name("scene.ron").save_file(),
                 DialogKind::SavePng => dialog.set_file_name("render.png").save_file(),
+                DialogKind::SaveGlb => dialog.set_file_name("mesh.glb").save_file(),
+                DialogKind::PickFolder => dialog.pick_folder(),
             };
             let _ = tx.send(picked);
             repaint();

@@ -51,8 +51,10 @@ pub fn menu_bar_ui(
             if entry(ui, "Save As…", Command::SaveAs, true) {
                 action = Some(Action::SaveAs);
             }
-            if ui.button("Export Render…").clicked() {
-                action = Some(Action::ExportRender);
+            for kind in super::export_render::ExportKind::ALL {
+                if ui.button(format!("{}…", kind.title())).clicked() {
+                    action = Some(Action::Export(kind));
+                }
             }
             super::recovery::autosave_menu_ui(ui, &mut state.persisted.autosave);
             ui.separator();

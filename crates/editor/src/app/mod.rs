@@ -81,7 +81,7 @@ struct Runtime {
     rig: rig::Rig,
     /// Where the Shift+A popup is open.
     add_popup: Option<egui::Pos2>,
-    /// File → Export Render…: its dialog and the export in flight.
+    /// File → Export…: its dialog and the export in flight.
     export: export_render::ExportRender,
     /// An action that waits for the person to confirm discarding unsaved changes.
     confirm: Option<Action>,
@@ -359,7 +359,9 @@ impl eframe::App for SinewApp {
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);
         actions.extend(self.file_tasks_ui(&ctx));
-        self.runtime.export.ui(&ctx, &self.project.scene);
+        self.runtime
+            .export
+            .ui(&ctx, &self.project.scene, &self.state.timeline);
         self.runtime.sculpt.mirror_edits(&mut self.project.scene);
 
         for action in actions {

@@ -11,13 +11,12 @@
 
 use super::overlays::{FrameOverlay, Overlays, WeightsView, WireCache, worker_image};
 use sinew_core::camera::Camera;
-use sinew_core::deform::{Deformer, DeformerStack, SharedWeights};
+use sinew_core::deform::{DeformerStack, SharedWeights};
 use sinew_core::hull::HullMesh;
 use sinew_core::image::Render;
 use sinew_core::live::{
     CompiledScene, CpuTracer, HullStages, Quality, TraceError, Tracer, Viewport,
 };
-use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::Scene;
 use sinew_core::trace::method::{CurveOptions, Method};
 use sinew_core::trace::nlst::NlstSettings;
@@ -458,31 +457,16 @@ pub fn levels(width: u32, height: u32) -> Vec<u32> {
     levels
 }
 
-/// Whether the scene's deformers leave every point in place (none, or skins at rest), so the
-/// plain sphere tracer draws it exactly and no skin weights are needed.
-pub(super) fn moves_nothing(scene: &Scene) -> bool {
-    scene.deformers.iter().all(|d| match d {
-        Deformer::Skin(skin) => skin.is_at_rest(),
-        _ => false,
-    })
-}
+pub(super) use crate::drawn::moves_nothing;
 
 /// What the viewport draws of `scene`: with `undeformed` when nothing is deformed (the
 /// deformers dropped, so skins need no weights), else with `nlst` and the skins' weights, from
 /// the cache or computed here on the worker.
 pub(super) fn prepare(scene: &Scene) -> Result<(Method, Scene, Vec<SharedWeights>), String> {
-    if moves_nothing(scene) {
-        let mut plain = scene.clone();
-        plain.deformers.clear();
-        return Ok((Method::Undeformed, plain, Vec::new()));
-    }
-    let weights = scene_weights(scene, default_cache_dir().as_deref(), &mut |_| {})
+    let method = crate::drawn::automatic(scene, NlstSettings::default());
+    let (drawn, weights) = crate::drawn::prepare(scene, method, &mut |_| {})
         .map_err(|e| super::rig::weights::explain(&e, scene))?;
-    Ok((
-        Method::Nlst(NlstSettings::default()),
-        scene.clone(),
-        weights,
-    ))
+    Ok((method, drawn, weights))
 }
 
 /// The compiled scene and the hull stages built for it, brought up to each new scene: the render

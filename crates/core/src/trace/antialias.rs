@@ -1,0 +1,260 @@
+//! Antialiased stills by supersampling where it shows: the image is traced once at its own size
+//! (every pixel centre: that render's depth, termination and evaluation counts are kept as they
+//! are), and once more at `k` times the size along each axis. Wherever a pixel's `k × k` samples
+//! disagree on hit or miss with each other or with the pixel centre (the silhouette), the pixel's
+//! colour becomes the box-filtered mean of its samples; every other pixel keeps its centre colour
+//! exactly. Edges inside the shape (a part in front of another, a shadow's edge) are not
+//! resolved: a colour-contrast rule would catch them, but it also fires on the shading's own
+//! variation across a pixel and changed hundreds of interior pixels of a plain sphere.
+//!
+//! Supersampling rather than analytic coverage: every tracer (plain, curved, volume, mesh, ground
+//! truth; CPU and GPU) already draws an image of any size, so one sample render serves them all,
+//! and it stays right where two surfaces share a pixel. Coverage from the distance at the
+//! closest approach would need each tracer (and each WGSL kernel) to report it, and it is wrong where two surfaces overlap a pixel. The price is the
+//! sample render: about `k²` times the evaluations of the plain image (see docs/nlst.md,
+//! "Antialiased stills").
+
+use crate::image::Render;
+use crate::scene::{MAX_RESOLUTION, Scene};
+use crate::trace::method::MethodRender;
+use glam::Vec3;
+
+/// Samples along each axis of a pixel that antialiased PNG output takes by default (3 × 3).
+pub const DEFAULT_SAMPLES: u32 = 3;
+
+/// The most samples along each axis of a pixel (`--antialias` refuses more).
+pub const MAX_SAMPLES: u32 = 4;
+
+/// Why a scene cannot be supersampled.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AntialiasError {
+    /// The sample count is outside 1..=[`MAX_SAMPLES`].
+    #[error("antialiasing takes 1 to {MAX_SAMPLES} samples along each axis, found {0}")]
+    Samples(u32),
+}
+
+/// The samples along each axis a `width × height` image takes when `samples` are asked for:
+/// fewer where the sample render would pass [`MAX_RESOLUTION`] a side (1: none fit).
+pub fn samples_that_fit(width: u32, height: u32, samples: u32) -> u32 {
+    samples
+        .min(MAX_RESOLUTION / width.max(height).max(1))
+        .max(1)
+}
+
+/// The scene whose render gives the samples of `scene`'s pixels, and the samples along each axis
+/// it takes ([`samples_that_fit`]): that many times the size along each axis, the hit threshold
+/// that many times as many (smaller) pixel footprints, so a sample ray stops as far from the
+/// surface as a pixel-centre ray does. `None` when that is 1 sample (no antialiasing).
+pub fn sample_scene(scene: &Scene, samples: u32) -> Result<Option<(Scene, u32)>, AntialiasError> {
+    if !(1..=MAX_SAMPLES).contains(&samples) {
+        return Err(AntialiasError::Samples(samples));
+    }
+    let (width, height) = (scene.render.width, scene.render.height);
+    let k = samples_that_fit(width, height, samples);
+    if k == 1 {
+        return Ok(None);
+    }
+    let mut sampled = scene.clone();
+    sampled.render.width = width * k;
+    sampled.render.height = height * k;
+    sampled.render.hit_threshold *= k as f32;
+    Ok(Some((sampled, k)))
+}
+
+/// Replaces the colour of `image`'s pixels that need it by the box-filtered mean of their
+/// `samples × samples` block in `sampled` (a render of [`sample_scene`]); depth, terminations and
+/// counts stay those of the pixel centres. Returns how many pixels were resolved.
+pub fn resolve(image: &mut Render, sampled: &Render, samples: u32) -> usize {
+    let k = samples as usize;
+    let (w, h) = (image.width as usize, image.height as usize);
+    assert_eq!(
+        (sampled.width as usize, sampled.height as usize),
+        (w * k, h * k),
+        "the sample render is {samples} times the image's size"
+    );
+    let mut resolved = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let centre_hit = image.depth[y * w + x].is_finite();
+            let mut sum = Vec3::ZERO;
+            let mut mixed = false;
+            for sy in 0..k {
+                for sx in 0..k {
+                    let s = (y * k + sy) * w * k + x * k + sx;
+                    sum += sampled.color[s];
+                    mixed |= sampled.depth[s].is_finite() != centre_hit;
+                }
+            }
+            if mixed {
+                image.color[y * w + x] = sum / (k * k) as f32;
+                resolved += 1;
+            }
+        }
+    }
+    resolved
+}
+
+/// An antialiased render and what its samples cost.
+#[derive(Debug, Clone)]
+pub struct Antialiased {
+    /// The image: pixel-centre depth, terminations and counts; resolved colours.
+    pub render: MethodRender,
+    /// Samples along each axis of a pixel that were taken (1: not antialiased; fewer than asked
+    /// for where the sample render would pass [`MAX_RESOLUTION`]).
+    pub samples: u32,
+    /// Pixels whose colour came from their samples.
+    pub resolved_pixels: usize,
+    /// SDF evaluations of the sample render (visibility and shading), beyond the image's own.
+    pub sample_evals_total: u64,
+}
+
+/// Renders `scene` with `render` (any backend) at its size, then, with `samples` above 1, its
+/// [`sample_scene`] too, and [`resolve`]s the image's colours from the samples.
+pub fn antialiased<E: From<AntialiasError>>(
+    scene: &Scene,
+    samples: u32,
+    mut render: impl FnMut(&Scene) -> Result<MethodRender, E>,
+) -> Result<Antialiased, E> {
+    let sampled_scene = sample_scene(scene, samples)?;
+    let mut image = render(scene)?;
+    let Some(sampled_scene) = sampled_scene else {
+        return Ok(Antialiased {
+            render: image,
+            samples: 1,
+            resolved_pixels: 0,
+            sample_evals_total: 0,
+        });
+    };
+    let (sampled_scene, samples) = sampled_scene;
+    let sampled = render(&sampled_scene)?.render;
+    let resolved_pixels = resolve(&mut image.render, &sampled, samples);
+    let sample_evals_total = sampled
+        .evals
+        .iter()
+        .chain(&sampled.shading_evals)
+        .map(|&e| u64::from(e))
+        .sum();
+    Ok(Antialiased {
+        render: image,
+        samples,
+        resolved_pixels,
+        sample_evals_total,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trace::method::{CurveOptions, Method, render_scene};
+
+    type AnyError = Box<dyn std::error::Error>;
+
+    fn sphere_scene(size: u32) -> Scene {
+        let text = format!(
+            "Scene(version: 1, \
+             camera: Camera(eye: (0.0, 0.3, 4.0), target: (0.0, 0.0, 0.0), up: (0.0, 1.0, 0.0), \
+             fov_y: 40.0), \
+             render: RenderSettings(width: {size}, height: {size}, max_iterations: 256, \
+             hit_threshold: 0.5, max_distance: 40.0), \
+             brushes: [Brush(name: \"ball\", shape: Sphere(radius: 1.0), color: (0.8, 0.5, 0.4))])"
+        );
+        Scene::from_ron(&text, "<sphere>").unwrap()
+    }
+
+    fn plain(scene: &Scene) -> Result<MethodRender, AnyError> {
+        let curve = CurveOptions::for_scene(scene);
+        Ok(render_scene(
+            scene,
+            Method::Undeformed,
+            &curve,
+            &[],
+            &|_| {},
+        )?)
+    }
+
+    fn luminance(c: Vec3) -> f32 {
+        c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+    }
+
+    #[test]
+    fn an_antialiased_sphere_has_soft_edges_and_the_plain_interior_depth_and_counts() {
+        let size = 40;
+        let scene = sphere_scene(size);
+        let reference = plain(&scene).unwrap().render;
+        let aa = antialiased(&scene, 3, plain).unwrap();
+        let image = &aa.render.render;
+        // Depth, terminations and counts are the pixel centres', bit for bit.
+        assert_eq!(image.depth, reference.depth);
+        assert_eq!(image.termination, reference.termination);
+        assert_eq!(image.evals, reference.evals);
+        assert_eq!(image.shading_evals, reference.shading_evals);
+
+        let n = size as usize;
+        let hit = |x: usize, y: usize| reference.depth[y * n + x].is_finite();
+        let (mut edge, mut soft, mut changed_inside) = (0, 0, 0);
+        for y in 1..n - 1 {
+            for x in 1..n - 1 {
+                let i = y * n + x;
+                let around: Vec<(usize, usize)> = (y - 1..=y + 1)
+                    .flat_map(|j| (x - 1..=x + 1).map(move |i| (i, j)))
+                    .collect();
+                let on_silhouette = around.iter().any(|&(i, j)| hit(i, j) != hit(x, y));
+                if !on_silhouette {
+                    // Inside the ball or in the background, away from its outline: untouched.
+                    changed_inside += usize::from(image.color[i] != reference.color[i]);
+                    continue;
+                }
+                edge += 1;
+                let lums: Vec<f32> = around
+                    .iter()
+                    .map(|&(i, j)| luminance(reference.color[j * n + i]))
+                    .collect();
+                let (lo, hi) = lums
+                    .iter()
+                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &l| {
+                        (a.min(l), b.max(l))
+                    });
+                let l = luminance(image.color[i]);
+                if image.color[i] != reference.color[i] && l > lo && l < hi {
+                    soft += 1;
+                }
+            }
+        }
+        assert_eq!(changed_inside, 0, "pixels away from the outline changed");
+        // Outline pixels (both sides of it) that are partly covered take a value strictly between
+        // those around them (the ball's and the background's); without antialiasing none changes.
+        assert!(
+            soft * 4 > edge,
+            "{soft} of {edge} outline pixels have intermediate values"
+        );
+        assert!(aa.resolved_pixels >= soft);
+        let plain_evals: u64 = reference
+            .evals
+            .iter()
+            .chain(&reference.shading_evals)
+            .map(|&e| u64::from(e))
+            .sum();
+        eprintln!(
+            "3×3 antialiasing: {} of {} pixels resolved; S evaluations {:.2}× the plain render's",
+            aa.resolved_pixels,
+            n * n,
+            (plain_evals + aa.sample_evals_total) as f64 / plain_evals as f64
+        );
+    }
+
+    #[test]
+    fn one_sample_is_the_plain_render_and_too_many_are_refused() {
+        let scene = sphere_scene(12);
+        let one = antialiased(&scene, 1, plain).unwrap();
+        assert_eq!(one.render.render.color, plain(&scene).unwrap().render.color);
+        assert_eq!(one.sample_evals_total, 0);
+        let e = antialiased(&scene, MAX_SAMPLES + 1, plain).unwrap_err();
+        assert!(e.to_string().contains("1 to 4 samples"), "{e}");
+        // A sample render over the size limit takes fewer samples, down to none.
+        assert_eq!(samples_that_fit(3000, 100, 3), 2);
+        assert_eq!(samples_that_fit(MAX_RESOLUTION, 100, 3), 1);
+        let mut huge = scene.clone();
+        huge.render.width = MAX_RESOLUTION;
+        assert!(sample_scene(&huge, 2).unwrap().is_none());
+    }
+}
