@@ -7,6 +7,8 @@
 use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
+mod resample;
+
 use super::{Deform, Evaluation, Support};
 use crate::bounds::Aabb;
 use crate::id::{DeformerId, partial_eq_ignoring_id};
@@ -116,6 +118,14 @@ fn basis(n: u32, s: f32) -> (usize, [f32; 4], [f32; 4]) {
     (first as usize, values, derivatives)
 }
 
+/// The Greville abscissa of control point `c` of `n` along an axis, in `[0, 1]` of the box:
+/// where the rest lattice puts it.
+fn greville(c: usize, n: u32) -> f32 {
+    let m = (n - 3) as f32;
+    let knot = |k: usize| ((k as f32) - 3.0).clamp(0.0, m);
+    (knot(c + 1) + knot(c + 2) + knot(c + 3)) / (3.0 * m)
+}
+
 impl Ffd {
     /// A lattice at rest (the identity) over the box from `min` to `max`.
     pub fn at_rest(min: Vec3, max: Vec3, resolution: [u32; 3]) -> Self {
@@ -135,6 +145,13 @@ impl Ffd {
         i + nx * (j + ny * k)
     }
 
+    /// Control point `(i, j, k)` at position `index` of [`Ffd::offsets`] (the inverse of
+    /// [`Ffd::index`]).
+    pub fn coordinates(&self, index: usize) -> (usize, usize, usize) {
+        let [nx, ny, _] = self.resolution.map(|n| n as usize);
+        (index % nx, (index / nx) % ny, index / (nx * ny))
+    }
+
     /// Whether control point `(i, j, k)` lies on a face of the box (and so must stay at rest).
     pub fn is_boundary(&self, i: usize, j: usize, k: usize) -> bool {
         [i, j, k]
@@ -146,11 +163,6 @@ impl Ffd {
     /// Rest position of control point `(i, j, k)`: the Greville abscissae of the knots, which make
     /// the rest lattice reproduce space exactly (evenly spaced thirds for a Bernstein lattice).
     pub fn rest_point(&self, i: usize, j: usize, k: usize) -> Vec3 {
-        let greville = |c: usize, n: u32| {
-            let m = (n - 3) as f32;
-            let knot = |k: usize| ((k as f32) - 3.0).clamp(0.0, m);
-            (knot(c + 1) + knot(c + 2) + knot(c + 3)) / (3.0 * m)
-        };
         let t = Vec3::new(
             greville(i, self.resolution[0]),
             greville(j, self.resolution[1]),

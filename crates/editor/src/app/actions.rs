@@ -195,8 +195,9 @@ impl SinewApp {
 }
 
 /// The box holding every selected brush, each framed through its top-level ancestor (whose
-/// transform places the whole group); unbounded brushes (planes) are left out.
-fn selection_bounds(scene: &Scene, state: &EditorState) -> Option<Aabb> {
+/// transform places the whole group); unbounded brushes (planes) are left out. Framing and new
+/// deformers fit it.
+pub(super) fn selection_bounds(scene: &Scene, state: &EditorState) -> Option<Aabb> {
     let tops: BTreeSet<usize> = state.selected().map(|p| p.indices()[0]).collect();
     tops.iter()
         .filter_map(|&i| scene.brushes.get(i))

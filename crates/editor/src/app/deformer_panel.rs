@@ -6,6 +6,7 @@
 //! The scene format has no enabled flag, so a deformer is disabled the way a brush is hidden:
 //! [`EditorState::hidden_deformers`] leaves it out of the viewport's scene only.
 
+use super::actions::selection_bounds;
 use super::check::commit;
 use super::editor_state::EditorState;
 use super::properties::{Fields, error_ui, fields_grid, section};
@@ -15,9 +16,7 @@ use sinew_core::bounds::Aabb;
 use sinew_core::deform::{
     Bend, Deformer, Falloff, Ffd, Kelvinlet, KelvinletBrush, Normalization, SkinMode, Twist,
 };
-use sinew_core::ir::compile_brushes;
 use sinew_core::scene::Scene;
-use sinew_core::validate::FieldPath;
 use std::f32::consts::FRAC_PI_2;
 
 /// The kinds of deformer the Add menu offers (a skin comes with rigging, not built yet).
@@ -29,7 +28,7 @@ pub enum DeformerKind {
     Bend,
     /// A Kelvinlet grab at the selected brush (or the scene's centre).
     Kelvinlet,
-    /// An FFD lattice fitted around the scene.
+    /// An FFD lattice fitted around the selected brushes (or the scene).
     Ffd,
 }
 
@@ -59,25 +58,23 @@ pub fn add_deformer_menu_ui(ui: &mut egui::Ui) -> Option<DeformerKind> {
     picked
 }
 
-/// The box new deformers are fitted to: the selected brush's (for a Kelvinlet) or the scene's
-/// brushes, or the unit box when there is nothing finite to fit.
+/// The box new deformers are fitted to: the selected brushes' ([`selection_bounds`], for a
+/// Kelvinlet or a lattice) or the scene's brushes, or the unit box when there is nothing finite
+/// to fit.
 fn fit_bounds(scene: &Scene, state: &EditorState, at_selection: bool) -> Aabb {
-    let selected = state
-        .selection
-        .as_ref()
-        .filter(|_| at_selection)
-        .and_then(|path| scene.brushes.get(path.indices()[0]))
-        .and_then(|b| compile_brushes(std::slice::from_ref(b), &FieldPath::root()).ok());
-    let program = selected.or_else(|| scene.compile().ok());
-    program
-        .map(|p| p.bounds)
+    let selected = at_selection
+        .then(|| selection_bounds(scene, state))
+        .flatten();
+    selected
+        .or_else(|| scene.compile().ok().map(|p| p.bounds))
         .filter(|b| b.is_finite() && !b.is_empty())
         .unwrap_or(Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0)))
 }
 
 /// A new deformer of `kind` with defaults placed around the selection or the scene.
 pub fn new_deformer(scene: &Scene, state: &EditorState, kind: DeformerKind) -> Deformer {
-    let bounds = fit_bounds(scene, state, kind == DeformerKind::Kelvinlet);
+    let at_selection = matches!(kind, DeformerKind::Kelvinlet | DeformerKind::Ffd);
+    let bounds = fit_bounds(scene, state, at_selection);
     let size = bounds.size();
     let long = size.max_position();
     let axis = Vec3::AXES[long];
@@ -644,7 +641,7 @@ fn ffd_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, f: &mut Ffd) {
             )
             .accessible_name(format!("resolution {axis}"))
             .on_hover_text(
-                "Control points along the axis, at least 4; a change resets the offsets to rest",
+                "Control points along the axis, at least 4; a change resamples the offsets so the shape stays put",
             );
         }
     })
@@ -653,10 +650,8 @@ fn ffd_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, f: &mut Ffd) {
     ui.end_row();
     fields.error_row(ui, "resolution");
     if resolution != f.resolution {
-        // Resampling the offsets onto the new lattice is not built: it starts at rest.
-        let id = f.id;
-        *f = Ffd::at_rest(f.min, f.max, resolution);
-        f.id = id;
+        // The offsets carried onto the new lattice, so the shape does not jump.
+        *f = f.resampled(resolution);
     }
     section(ui, "Interior control points (offsets, world units)");
     let [nx, ny, nz] = f.resolution.map(|n| n as usize);
@@ -691,7 +686,7 @@ fn ffd_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, f: &mut Ffd) {
             ui,
             "",
             format!(
-                "{} more interior points: move them with the FFD tool (not built yet)",
+                "{} more interior points: move them with the viewport's FFD tool",
                 listed - MAX_LISTED_POINTS
             ),
         );
@@ -708,7 +703,7 @@ fn ffd_fields_ui(ui: &mut egui::Ui, fields: &mut Fields, f: &mut Ffd) {
 mod tests {
     use super::*;
     use crate::app::editor_state::Persisted;
-    use sinew_core::validate::Validate;
+    use sinew_core::validate::{FieldPath, Validate};
 
     #[test]
     fn every_new_deformer_is_valid_and_fits_the_scene() {
@@ -747,7 +742,15 @@ mod tests {
             "half the brush's box: {}",
             k.radius
         );
-        // The lattice still fits the whole scene.
+        // The lattice fits the selected brush, 5 % of its box's size out from it; with nothing
+        // selected, the whole scene.
+        let Deformer::Ffd(f) = new_deformer(&scene, &state, DeformerKind::Ffd) else {
+            panic!("an FFD");
+        };
+        let margin = Vec3::splat(0.05 * 0.4);
+        assert!(f.min.abs_diff_eq(at - 0.2 - margin, 1e-4), "{}", f.min);
+        assert!(f.max.abs_diff_eq(at + 0.2 + margin, 1e-4), "{}", f.max);
+        state.select(None);
         let Deformer::Ffd(f) = new_deformer(&scene, &state, DeformerKind::Ffd) else {
             panic!("an FFD");
         };

@@ -18,6 +18,7 @@ mod check;
 mod deformer_panel;
 mod editor_state;
 pub mod export_render;
+mod ffd_tool;
 mod file_tasks;
 mod files;
 mod gpu_viewport;
@@ -77,6 +78,8 @@ struct Runtime {
     sculpt: transform::Sculpt,
     /// The Kelvinlet tool's grab and the selected Kelvinlet's gizmo.
     kelvinlet: kelvinlet_tool::KelvinletTool,
+    /// The FFD tool's selected control points and their move.
+    ffd: ffd_tool::FfdTool,
     /// The rigging modes: bones, joint selection and joint transforms.
     rig: rig::Rig,
     /// Where the Shift+A popup is open.
@@ -128,6 +131,7 @@ impl SinewApp {
                 files: file_tasks::FileTasks::default(),
                 sculpt: transform::Sculpt::default(),
                 kelvinlet: kelvinlet_tool::KelvinletTool::default(),
+                ffd: ffd_tool::FfdTool::default(),
                 rig: rig::Rig::default(),
                 add_popup: None,
                 export: export_render::ExportRender::default(),
@@ -168,6 +172,11 @@ impl SinewApp {
     /// The transform tools (gizmo, keyboard transforms, mirror editing).
     pub fn sculpt(&self) -> &transform::Sculpt {
         &self.runtime.sculpt
+    }
+
+    /// The FFD tool's selected control points (indices of the lattice's offsets).
+    pub fn ffd_selected(&self) -> &std::collections::BTreeSet<usize> {
+        self.runtime.ffd.selected()
     }
 
     /// The rigging modes' runtime (the skin's weights among it).
@@ -215,6 +224,11 @@ impl SinewApp {
     /// `timeout` passed; whether they all came. For tests, never the UI thread.
     pub fn wait_for_picks(&mut self, timeout: Duration) -> bool {
         self.runtime.viewport.wait_for_picks(timeout)
+    }
+
+    /// Whether the FFD tool is on.
+    fn points_tool(&self) -> bool {
+        self.runtime.sculpt.tool == transform::Tool::Ffd
     }
 
     fn replace_project(&mut self, project: Project) {
@@ -270,8 +284,10 @@ impl eframe::App for SinewApp {
             self.runtime.confirm = Some(Action::Quit);
         }
         if self.runtime.confirm.is_none() {
+            let (view, points_tool) = (self.runtime.sculpt.view(), self.points_tool());
             let (scene, state) = (&mut self.project.scene, &mut self.state);
             self.runtime.rig.keys(&ctx, scene, state);
+            self.runtime.ffd.keys(&ctx, view, scene, state, points_tool);
             self.runtime.sculpt.keys(&ctx, scene, state);
             self.runtime.kelvinlet.keys(&ctx, scene, state);
             timeline::keys(&ctx, scene, state);
@@ -333,12 +349,13 @@ impl eframe::App for SinewApp {
         }
         egui::CentralPanel::no_frame().show(ui, |ui| {
             let grab_tool = self.runtime.sculpt.tool == transform::Tool::Kelvinlet;
+            let points_tool = self.points_tool();
             actions.extend(viewport::viewport_ui(
                 ui,
                 &mut self.runtime.viewport,
                 &self.project.scene,
                 &mut self.state,
-                grab_tool,
+                (grab_tool, points_tool),
             ));
             let rect = ui.max_rect();
             let scene = &mut self.project.scene;
@@ -351,6 +368,8 @@ impl eframe::App for SinewApp {
                 self.runtime
                     .kelvinlet
                     .viewport_ui(ui, rect, view, scene, state, picked, grab_tool);
+                let ffd = &mut self.runtime.ffd;
+                ffd.viewport_ui(ui, rect, view, scene, &mut self.state, points_tool);
             }
             let (scene, state) = (&mut self.project.scene, &mut self.state);
             let tool = (self.runtime.sculpt.tool, self.runtime.sculpt.local);
@@ -376,7 +395,8 @@ impl eframe::App for SinewApp {
             || ctx.dragged_id().is_some()
             || self.runtime.sculpt.is_busy()
             || self.runtime.rig.is_busy()
-            || self.runtime.kelvinlet.is_dragging();
+            || self.runtime.kelvinlet.is_dragging()
+            || self.runtime.ffd.is_busy();
         if !interacting {
             self.history.settle(&self.project.scene);
         }

@@ -320,13 +320,14 @@ pub fn fit_width(mut camera: Camera, width: u32, height: u32) -> Camera {
 
 /// Draws the viewport and moves the camera by the pointer; a click selects the brush under it
 /// (or nothing, on the background). With the Kelvinlet tool (`grab_tool`) a press asks for the
-/// surface under the pointer instead, for the tool to take (`ViewportRuntime::take_grab_pick`).
+/// surface under the pointer instead, for the tool to take (`ViewportRuntime::take_grab_pick`);
+/// with the FFD tool (`points_tool`) clicks are the lattice's (`app::ffd_tool`).
 pub fn viewport_ui(
     ui: &mut egui::Ui,
     runtime: &mut ViewportRuntime,
     scene: &Scene,
     state: &mut EditorState,
-    grab_tool: bool,
+    (grab_tool, points_tool): (bool, bool),
 ) -> Option<Action> {
     let (rect, response) =
         ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
@@ -344,7 +345,7 @@ pub fn viewport_ui(
         .clicked()
         .then(|| response.interact_pointer_pos())
         .flatten()
-        .filter(|_| !modifiers.alt && !grab_tool)
+        .filter(|_| !modifiers.alt && !grab_tool && !points_tool)
         .map(|_| PickPurpose::Select {
             add: modifiers.shift,
         });

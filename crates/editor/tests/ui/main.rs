@@ -11,6 +11,7 @@ mod xvfb;
 
 mod deformer_panel_ui;
 mod editor_ui;
+mod ffd_ui;
 mod files_ui;
 mod fold_ui;
 mod gpu_viewport_ui;

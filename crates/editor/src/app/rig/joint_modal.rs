@@ -6,7 +6,7 @@
 //! back exactly. While it runs it takes every key.
 
 use super::skeleton::{self, Space};
-use crate::app::transform::math::{TurnCounter, View, closest_on_axis, ray_plane, snap};
+use crate::app::transform::math::{TurnCounter, View, pointer_move};
 use crate::app::transform::{Constraint, MOVE_STEP, Outcome, ROTATE_STEP, Typing};
 use eframe::egui;
 use glam::{Quat, Vec2, Vec3};
@@ -226,27 +226,8 @@ impl JointModal {
     /// The world move the pointer made: along the constraint's axis, else in the view's plane
     /// through the pivot.
     fn pointer_move(&self, view: &View, pointer: Vec2, snapping: bool) -> Option<Vec3> {
-        let delta = match self.typing.constraint {
-            Some(c) => {
-                let axis = self.axis(c);
-                let at = |p: Vec2| {
-                    let (o, d) = view.ray(p);
-                    closest_on_axis(self.pivot, axis, o, d)
-                };
-                axis * (at(pointer)? - at(self.start_pointer)?)
-            }
-            None => {
-                let at = |p: Vec2| {
-                    let (o, d) = view.ray(p);
-                    ray_plane(self.pivot, view.forward(), o, d)
-                };
-                at(pointer)? - at(self.start_pointer)?
-            }
-        };
-        Some(if snapping {
-            Vec3::from_array(delta.to_array().map(|c| snap(c, MOVE_STEP)))
-        } else {
-            delta
-        })
+        let axis = self.typing.constraint.map(|c| self.axis(c));
+        let snap_to = snapping.then_some(MOVE_STEP);
+        pointer_move(view, self.pivot, axis, self.start_pointer, pointer, snap_to)
     }
 }

@@ -102,6 +102,40 @@ pub fn ray_plane(origin: Vec3, normal: Vec3, ray_origin: Vec3, ray_dir: Vec3) ->
     (t > 0.0).then(|| ray_origin + ray_dir * t)
 }
 
+/// How far a pointer going from `from` to `to` moves the world point `pivot`: along `axis` (a
+/// unit world direction) when given, else in the plane through `pivot` facing the view; each
+/// component rounded to a multiple of `snap_to` when given (Ctrl held). `None` while the axis
+/// points at the eye. The keyboard and gizmo moves of joints and of lattice points use it.
+pub fn pointer_move(
+    view: &View,
+    pivot: Vec3,
+    axis: Option<Vec3>,
+    from: Vec2,
+    to: Vec2,
+    snap_to: Option<f32>,
+) -> Option<Vec3> {
+    let delta = match axis {
+        Some(axis) => {
+            let at = |p: Vec2| {
+                let (o, d) = view.ray(p);
+                closest_on_axis(pivot, axis, o, d)
+            };
+            axis * (at(to)? - at(from)?)
+        }
+        None => {
+            let at = |p: Vec2| {
+                let (o, d) = view.ray(p);
+                ray_plane(pivot, view.forward(), o, d)
+            };
+            at(to)? - at(from)?
+        }
+    };
+    Some(match snap_to {
+        Some(step) => Vec3::from_array(delta.to_array().map(|c| snap(c, step))),
+        None => delta,
+    })
+}
+
 /// Distance from the screen point `p` to the segment from `a` to `b` (how near the pointer is
 /// to a gizmo's line).
 pub fn to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {

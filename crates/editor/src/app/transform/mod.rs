@@ -45,20 +45,23 @@ pub enum Tool {
     Scale,
     /// Press and drag on the surface to grab it with a new Kelvinlet (`app::kelvinlet_tool`).
     Kelvinlet,
+    /// Pick and move the selected lattice's control points (`app::ffd_tool`).
+    Ffd,
 }
 
 impl Tool {
-    const ALL: [Tool; 5] = [
+    const ALL: [Tool; 6] = [
         Tool::Select,
         Tool::Move,
         Tool::Rotate,
         Tool::Scale,
         Tool::Kelvinlet,
+        Tool::Ffd,
     ];
 
     fn kind(self) -> Option<Kind> {
         match self {
-            Tool::Select | Tool::Kelvinlet => None,
+            Tool::Select | Tool::Kelvinlet | Tool::Ffd => None,
             Tool::Move => Some(Kind::Move),
             Tool::Rotate => Some(Kind::Rotate),
             Tool::Scale => Some(Kind::Scale),
@@ -72,6 +75,7 @@ impl Tool {
             Tool::Rotate => "Rotate",
             Tool::Scale => "Scale",
             Tool::Kelvinlet => "Kelvinlet",
+            Tool::Ffd => "FFD",
         }
     }
 }
