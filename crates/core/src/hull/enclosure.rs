@@ -69,7 +69,7 @@ pub fn enclosure_ratio(mesh: &HullMesh, deform: &(dyn Deform + Sync)) -> f32 {
 /// folds or the Jacobian is not finite.
 fn smallest_stretch(jacobian: &Mat3) -> Option<f32> {
     let det = jacobian.determinant();
-    if !(det > 0.0) || !det.is_finite() {
+    if det.is_nan() || det <= 0.0 || det.is_infinite() {
         return None;
     }
     let inverse = jacobian.inverse();

@@ -44,6 +44,9 @@ pub struct HullBuilds {
     pub in_background: u32,
     /// Deformed hulls subdivided for a view.
     pub subdivided: u32,
+    /// Base hulls deformed on the CPU to measure them for the automatic resolution choice
+    /// ([`CurveOptions::auto_hull_resolution`]); not drawn.
+    pub measured: u32,
 }
 
 /// One cached stage: the key it was built for and the hull.
@@ -64,6 +67,16 @@ struct BuiltFrom {
     slack: f32,
 }
 
+/// An automatic hull resolution and what it was chosen for.
+#[derive(Debug, Clone, Copy)]
+struct Choice {
+    /// The stage key of the base hull it measured (the field and the base settings).
+    base_key: u64,
+    /// That key with the deformers'.
+    key: u64,
+    resolution: u32,
+}
+
 /// The cached hull stages of one scene being edited and viewed.
 #[derive(Debug)]
 pub struct HullStages {
@@ -82,8 +95,8 @@ pub struct HullStages {
     /// The undeformed curved hull at the starting resolution, kept for the automatic choice
     /// ([`CurveOptions::auto_hull_resolution`]) while a finer one is drawn.
     base: Option<Stage>,
-    /// The automatic choice: the key it was made for (field and deformers) and the resolution.
-    chosen: Option<(u64, u32)>,
+    /// The automatic choice and what it was made for.
+    chosen: Option<Choice>,
 }
 
 impl HullStages {
@@ -324,7 +337,9 @@ impl HullStages {
     /// with [`CurveOptions::auto_hull_resolution`] and deformers, the resolution the deformed
     /// base hull needs to keep its gap to the shape ([`resolution_for_ratio`]). The base hull is
     /// built here when `wait` allows (and cached); otherwise, until it is at hand, the base
-    /// settings. A hull kept during a drag keeps its resolution (no check per frame).
+    /// settings. A hull kept during a drag keeps its resolution (no check per frame), and so
+    /// does a caller that must not wait while only the deformers change (a paint callback
+    /// during a deformer drag measures nothing; a waiting caller chooses again).
     fn settings_for(
         &mut self,
         scene: &CompiledScene,
@@ -337,10 +352,12 @@ impl HullStages {
         let with = |resolution| HullSettings { resolution, ..base };
         let base_key = self.undeformed_key(scene, &base);
         let choice_key = key_of(|h| (base_key, scene.keys.deformers).hash(h));
-        if let Some((key, resolution)) = self.chosen
-            && (key == choice_key || self.reuse_enclosing && self.still_encloses(scene))
+        if let Some(choice) = self.chosen
+            && (choice.key == choice_key
+                || wait.is_none() && choice.base_key == base_key
+                || self.reuse_enclosing && self.still_encloses(scene))
         {
-            return Ok(with(resolution));
+            return Ok(with(choice.resolution));
         }
         let at_hand = [&self.undeformed, &self.base]
             .into_iter()
@@ -359,12 +376,17 @@ impl HullStages {
             }
             (None, None) => return Ok(base),
         };
-        let (_, deformed) =
-            deformed_stage(&mut self.deformed, &mut self.builds, scene, &base_stage);
-        let ratio = enclosure_ratio(&deformed.hull, &scene.stack);
-        let resolution = resolution_for_ratio(base.resolution, ratio);
+        let mut deformed = (*base_stage.hull).clone();
+        deformed.deform(&scene.stack);
+        self.builds.measured += 1;
+        let resolution =
+            resolution_for_ratio(base.resolution, enclosure_ratio(&deformed, &scene.stack));
         self.base = Some(base_stage);
-        self.chosen = Some((choice_key, resolution));
+        self.chosen = Some(Choice {
+            base_key,
+            key: choice_key,
+            resolution,
+        });
         Ok(with(resolution))
     }
 

@@ -67,7 +67,8 @@ fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
             undeformed: 1,
             deformed: 1,
             subdivided: 1,
-            in_background: 0
+            in_background: 0,
+            measured: 1,
         }
     );
     // Orbit: the eye turns 20° about the target.
@@ -80,7 +81,8 @@ fn a_camera_orbit_rebuilds_no_hull_but_the_view_stage() {
             undeformed: 1,
             deformed: 1,
             subdivided: 2,
-            in_background: 0
+            in_background: 0,
+            measured: 1,
         },
         "an orbit rebuilds only the view's subdivision"
     );
@@ -106,7 +108,8 @@ fn by_default_an_orbit_builds_nothing() {
             undeformed: 1,
             deformed: 1,
             subdivided: 0,
-            in_background: 0
+            in_background: 0,
+            measured: 1,
         }
     );
 }
