@@ -126,8 +126,14 @@ fn run_case(case: &str) -> Results {
     for method in methods(diagonal(case)) {
         let start = std::time::Instant::now();
         let scene = load(case, SIZE);
-        let r = render_scene(&scene, method, &CurveOptions::default(), &[], &|_| {})
-            .unwrap_or_else(|e| panic!("{case} with {}: {e}", method.name()));
+        let r = render_scene(
+            &scene,
+            method,
+            &CurveOptions::for_scene(&scene),
+            &[],
+            &|_| {},
+        )
+        .unwrap_or_else(|e| panic!("{case} with {}: {e}", method.name()));
         eprintln!(
             "{case} with {}: {:.2} s",
             method.name(),
