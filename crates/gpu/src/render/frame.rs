@@ -267,7 +267,7 @@ pub fn split_termination(word: u32) -> (Termination, Option<u32>) {
 
 /// The WGSL constants for the termination reasons, `const TERM_<NAME>: u32 = <index>u;`, indices
 /// into [`Termination::ALL`] (generated, so the kernel never restates the table), and
-/// [`FOLD_SHIFT`].
+/// `FOLD_SHIFT`.
 pub fn termination_prelude() -> String {
     let mut out = String::from("// Generated from Termination::ALL; do not edit.\n");
     for (index, termination) in Termination::ALL.iter().enumerate() {

@@ -3,7 +3,7 @@
 //! posed mesh and the skinned mesh with its clips (binary glTF). Each runs on a thread of its own
 //! with a progress bar and a Cancel button and writes what `sinew render`, `sinew render --frames`
 //! and `sinew export-mesh` write for the same scene and options: both call the same functions
-//! ([`jobs`]), and tests compare the files.
+//! (`jobs`), and tests compare the files.
 //!
 //! The export draws the project as it is saved: brushes hidden in the viewport are drawn (hiding
 //! is editor state, not part of the scene).

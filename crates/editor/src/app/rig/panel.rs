@@ -46,7 +46,7 @@ struct Renaming {
 /// In edit and pose mode, the properties panel's Skeleton section: the rigged skin's joints,
 /// each a button that selects it, and a name field for the one selected joint (Enter renames
 /// it, if the loader takes the name; otherwise the status bar says why and the project keeps
-/// the old one), then the skin's [`weights_ui`]. Returns whether it drew (outside the rigging
+/// the old one), then the skin's `weights_ui`. Returns whether it drew (outside the rigging
 /// modes it draws nothing).
 pub fn skeleton_panel_ui(
     ui: &mut egui::Ui,
