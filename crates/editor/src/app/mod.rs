@@ -12,6 +12,7 @@
 
 mod actions;
 mod add_menu;
+pub mod axis_handles;
 mod brush_path;
 mod change_label;
 mod check;
@@ -41,6 +42,7 @@ mod status_bar;
 pub mod timeline;
 pub mod transform;
 mod viewport;
+mod viewport_handles;
 
 pub use actions::Action;
 pub use add_menu::primitives;
@@ -78,6 +80,8 @@ struct Runtime {
     sculpt: transform::Sculpt,
     /// The Kelvinlet tool's grab and the selected Kelvinlet's gizmo.
     kelvinlet: kelvinlet_tool::KelvinletTool,
+    /// The selected twist's or bend's handles.
+    axis_handles: axis_handles::AxisHandles,
     /// The FFD tool's selected control points and their move.
     ffd: ffd_tool::FfdTool,
     /// The rigging modes: bones, joint selection and joint transforms.
@@ -131,6 +135,7 @@ impl SinewApp {
                 files: file_tasks::FileTasks::default(),
                 sculpt: transform::Sculpt::default(),
                 kelvinlet: kelvinlet_tool::KelvinletTool::default(),
+                axis_handles: axis_handles::AxisHandles::default(),
                 ffd: ffd_tool::FfdTool::default(),
                 rig: rig::Rig::default(),
                 add_popup: None,
@@ -290,6 +295,7 @@ impl eframe::App for SinewApp {
             self.runtime.ffd.keys(&ctx, view, scene, state, points_tool);
             self.runtime.sculpt.keys(&ctx, scene, state);
             self.runtime.kelvinlet.keys(&ctx, scene, state);
+            self.runtime.axis_handles.keys(&ctx, scene);
             timeline::keys(&ctx, scene, state);
             actions.extend(shortcuts::shortcuts(&ctx, &self.state));
         }
@@ -370,6 +376,8 @@ impl eframe::App for SinewApp {
                     .viewport_ui(ui, rect, view, scene, state, picked, grab_tool);
                 let ffd = &mut self.runtime.ffd;
                 ffd.viewport_ui(ui, rect, view, scene, &mut self.state, points_tool);
+                let axes = &mut self.runtime.axis_handles;
+                axes.viewport_ui(ui, rect, view, scene, &mut self.state);
             }
             let (scene, state) = (&mut self.project.scene, &mut self.state);
             let tool = (self.runtime.sculpt.tool, self.runtime.sculpt.local);
@@ -396,6 +404,7 @@ impl eframe::App for SinewApp {
             || self.runtime.sculpt.is_busy()
             || self.runtime.rig.is_busy()
             || self.runtime.kelvinlet.is_dragging()
+            || self.runtime.axis_handles.is_dragging()
             || self.runtime.ffd.is_busy();
         if !interacting {
             self.history.settle(&self.project.scene);

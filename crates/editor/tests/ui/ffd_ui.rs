@@ -17,7 +17,7 @@ use sinew_core::deform::{Deformer, Ffd};
 use sinew_core::ir::compile_brushes;
 use sinew_core::scene::Scene;
 use sinew_core::validate::FieldPath;
-use sinew_editor::app::{Panels, Persisted, Project, SinewApp};
+use sinew_editor::app::{Project, SinewApp};
 use std::collections::BTreeSet;
 
 /// A ball of radius 0.8 in a 4×4×4 lattice from −1.2 to 1.2.
@@ -35,21 +35,7 @@ fn ball_in_a_lattice() -> Scene {
 /// The editor on `scene` with only the deformer panel open, the FFD tool on, seen from the
 /// front.
 fn ffd_harness(scene: Scene) -> Harness<'static, SinewApp> {
-    let persisted = Persisted {
-        panels: Panels {
-            outliner: false,
-            properties: false,
-            deformers: true,
-            ..Panels::default()
-        },
-        ..Persisted::default()
-    };
-    let project = Project::new(scene);
-    let mut h = Harness::builder()
-        .with_size(common::SIZE)
-        .with_max_steps(64)
-        .build_eframe(|cc| SinewApp::with_persisted(&cc.egui_ctx, project, persisted));
-    h.run();
+    let mut h = common::harness_with(Project::new(scene), common::deformers_only(), false);
     ffd_tool(&mut h);
     h
 }
@@ -325,23 +311,7 @@ fn snapshot_ffd_cage() {
         bounds.max,
         [4, 4, 4],
     )));
-    let persisted = Persisted {
-        panels: Panels {
-            outliner: false,
-            properties: false,
-            deformers: true,
-            ..Panels::default()
-        },
-        ..Persisted::default()
-    };
-    let project = Project::new(creature);
-    let mut h = Harness::builder()
-        .with_size(common::SIZE)
-        .with_max_steps(64)
-        .wgpu()
-        .with_render_cursor(false)
-        .build_eframe(|cc| SinewApp::with_persisted(&cc.egui_ctx, project, persisted));
-    h.run();
+    let mut h = common::harness_with(Project::new(creature), common::deformers_only(), true);
     ffd_tool(&mut h);
     // The top layer's four movable points, boxed (the boundary points in the box are locked,
     // so left out), lifted with G so the body bulges up, and left selected.

@@ -7,7 +7,7 @@
 
 use crate::common;
 
-use common::{default_harness, harness, scene, snapshot, snapshot_harness};
+use common::{default_harness, harness, pointer, press, scene, snapshot, snapshot_harness};
 use eframe::egui::{self, Key, Modifiers, PointerButton, Pos2, accesskit::Role};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -15,28 +15,11 @@ use glam::Vec3;
 use sinew_core::brush::{Brush, Shape};
 use sinew_core::deform::{Deformer, Falloff, Kelvinlet, KelvinletBrush, Twist};
 use sinew_core::scene::Scene;
-use sinew_editor::app::{Panels, Persisted, Project, SinewApp};
+use sinew_editor::app::{Project, SinewApp};
 use std::time::Duration;
 
 /// The tool's radius on screen, in points (`kelvinlet_tool::GRAB_RADIUS_POINTS`).
 const GRAB_RADIUS_POINTS: f32 = 50.0;
-
-fn pointer(h: &mut Harness<'_, SinewApp>, pos: Pos2, button: Option<(PointerButton, bool)>) {
-    h.event(match button {
-        None => egui::Event::PointerMoved(pos),
-        Some((button, pressed)) => egui::Event::PointerButton {
-            pos,
-            button,
-            pressed,
-            modifiers: Modifiers::NONE,
-        },
-    });
-    h.run();
-}
-
-fn press(h: &mut Harness<'_, SinewApp>, pos: Pos2, pressed: bool) {
-    pointer(h, pos, Some((PointerButton::Primary, pressed)));
-}
 
 /// Moves the pointer from `from` by `by` in four steps.
 fn drag_by(h: &mut Harness<'_, SinewApp>, from: Pos2, by: egui::Vec2) -> Pos2 {
@@ -346,21 +329,7 @@ fn selected_kelvinlet(k: Kelvinlet) -> Harness<'static, SinewApp> {
     let mut scene = Scene::default_scene();
     scene.brushes = vec![Brush::new(Shape::Sphere { radius: 0.8 })];
     scene.deformers = vec![Deformer::Kelvinlet(k)];
-    let persisted = Persisted {
-        panels: Panels {
-            outliner: false,
-            properties: false,
-            deformers: true,
-            ..Panels::default()
-        },
-        ..Persisted::default()
-    };
-    let project = Project::new(scene);
-    let mut h = Harness::builder()
-        .with_size(common::SIZE)
-        .with_max_steps(64)
-        .build_eframe(|cc| SinewApp::with_persisted(&cc.egui_ctx, project, persisted));
-    h.run();
+    let mut h = common::harness_with(Project::new(scene), common::deformers_only(), false);
     h.get_by_label_contains("1. Kelvinlet").click();
     h.run();
     h.key_press(Key::Num1);

@@ -9,6 +9,7 @@
 mod common;
 mod xvfb;
 
+mod axis_handles_ui;
 mod deformer_panel_ui;
 mod editor_ui;
 mod ffd_ui;

@@ -371,3 +371,101 @@ fn in_edit_mode_g_moves_a_joint_the_properties_panel_renames_it_and_x_deletes_it
     h.run();
     assert_eq!(the_skin(&h).joints[1].name, "tip", "undo brings it back");
 }
+
+/// [`capsule_with_a_root`] with a child joint "tip" 1.5 along x from the root.
+fn capsule_with_a_chain() -> Scene {
+    let mut scene = capsule_with_a_root();
+    if let Deformer::Skin(skin) = &mut scene.deformers[0] {
+        let rest = Pose {
+            translation: Vec3::new(1.5, 0.0, 0.0),
+            rotation: Quat::IDENTITY,
+        };
+        skin.joints.push(Joint {
+            name: "tip".to_owned(),
+            parent: Some(0),
+            rest,
+            posed: rest,
+            ..Default::default()
+        });
+    }
+    scene
+}
+
+#[test]
+fn in_pose_mode_g_moves_the_posed_root_with_its_child_then_the_child_alone() {
+    let mut h = harness(Project::new(capsule_with_a_chain()));
+    keys(&mut h, &[Key::Num1]);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Tab);
+    h.run();
+    assert!(matches!(h.state().state().rig_mode, RigMode::Pose(_)));
+    let start = the_skin(&h);
+    select_joint(&mut h, "root");
+    let aside = screen(&h, Vec3::new(0.4, 0.5, 0.0));
+    h.hover_at(aside);
+    h.run();
+    let steps = h.state().history().undo_len();
+
+    // G X 0.5: the root's posed translation, to the bit; the tip goes with it.
+    let typed = [Key::Num0, Key::Period, Key::Num5];
+    keys(&mut h, &[Key::G, Key::X]);
+    keys(&mut h, &typed);
+    let status = h.state().state().notice.clone().unwrap_or_default();
+    assert_eq!(status, "Move posed joints X 0.5");
+    keys(&mut h, &[Key::Enter]);
+    let moved = the_skin(&h);
+    assert_eq!(moved.joints[0].posed.translation, Vec3::new(-0.5, 1.0, 0.0));
+    assert_eq!(
+        moved.joints[1].posed, start.joints[1].posed,
+        "the tip rides along"
+    );
+    let tip = skeleton::world_frames(&moved, Space::Posed)[1].1;
+    assert_eq!(tip, Vec3::new(1.0, 1.0, 0.0));
+    assert!(
+        moved
+            .joints
+            .iter()
+            .zip(&start.joints)
+            .all(|(a, b)| a.rest == b.rest),
+        "the rest pose is left alone"
+    );
+    assert_eq!(h.state().history().undo_len(), steps + 1, "one undo step");
+
+    // G Y 0.25, then Escape: the pose is put back exactly, no step.
+    let before = scene(&h);
+    keys(
+        &mut h,
+        &[Key::G, Key::Y, Key::Num0, Key::Period, Key::Num2, Key::Num5],
+    );
+    assert_ne!(scene(&h), before);
+    keys(&mut h, &[Key::Escape]);
+    assert_eq!(scene(&h), before, "Escape cancels");
+    assert_eq!(h.state().history().undo_len(), steps + 1);
+
+    // The tip alone (a disconnected bone in Blender's terms): G Z 0.25 moves it in its
+    // parent's posed frame, the root stays.
+    select_joint(&mut h, "tip");
+    h.hover_at(aside);
+    h.run();
+    keys(
+        &mut h,
+        &[
+            Key::G,
+            Key::Z,
+            Key::Num0,
+            Key::Period,
+            Key::Num2,
+            Key::Num5,
+            Key::Enter,
+        ],
+    );
+    let skin = the_skin(&h);
+    assert_eq!(skin.joints[1].posed.translation, Vec3::new(1.5, 0.0, 0.25));
+    assert_eq!(skin.joints[0].posed, moved.joints[0].posed);
+    assert_eq!(h.state().history().undo_len(), steps + 2);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(the_skin(&h), moved, "undo takes the tip's move back");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(the_skin(&h), start, "then the root's");
+}

@@ -4,13 +4,12 @@
 //! Drawn and hit-tested through the transform gizmo's [`View`], so it sits on the traced image.
 
 use crate::app::transform::math::View;
+use crate::app::viewport_handles::{HIT_POINTS, HOT};
 use eframe::egui::{self, Color32, Pos2, Stroke};
 use glam::Vec2;
 use sinew_core::deform::Ffd;
 use std::collections::BTreeSet;
 
-/// How near a control point the pointer must be to take it, in points.
-pub const HIT_POINTS: f32 = 7.0;
 /// Radius of an interior point's handle, in points.
 const POINT_RADIUS: f32 = 4.0;
 /// Half the side of a boundary point's square, in points.
@@ -20,8 +19,6 @@ const EDGE: Color32 = Color32::from_rgba_premultiplied(200, 150, 60, 170);
 const POINT: Color32 = Color32::from_rgb(240, 240, 240);
 const SELECTED: Color32 = Color32::from_rgb(255, 150, 40);
 const LOCKED: Color32 = Color32::from_gray(120);
-/// The point under the pointer (the transform gizmo's highlight).
-const HOT: Color32 = Color32::from_rgb(255, 220, 90);
 
 fn pos(v: Vec2) -> Pos2 {
     Pos2::new(v.x, v.y)

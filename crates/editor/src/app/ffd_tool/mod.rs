@@ -23,6 +23,7 @@ use point_move::{PointMove, lattice, mean_point};
 use super::editor_state::EditorState;
 use super::transform::math::View;
 use super::transform::{Gizmo, Handle, Kind, Outcome};
+use super::viewport_handles::handle_press;
 use eframe::egui;
 use glam::{Vec2, Vec3};
 use sinew_core::deform::{Deformer, Ffd};
@@ -328,18 +329,7 @@ impl FfdTool {
             })
         );
         if let Some(p) = pointer.filter(|_| hovered.is_some() || dragging) {
-            // A small target under the pointer takes the press from the viewport, as the
-            // transform gizmo's does.
-            let target = egui::Rect::from_center_size(egui::pos2(p.x, p.y), egui::vec2(16.0, 16.0));
-            let response = ui.interact(
-                target,
-                egui::Id::unique("sinew ffd gizmo"),
-                egui::Sense::drag(),
-            );
-            if response.drag_started_by(egui::PointerButton::Primary) {
-                let origin = ui
-                    .input(|i| i.pointer.press_origin())
-                    .map_or(p, |o| Vec2::new(o.x, o.y));
+            if let Some(origin) = handle_press(ui, egui::pos2(p.x, p.y), "sinew ffd gizmo") {
                 let points: Vec<usize> = self.selected.iter().copied().collect();
                 let handle = gizmo.hit(origin).or(hovered);
                 self.moving = handle.and_then(|handle| {

@@ -6,12 +6,11 @@
 //! [`View`], so it sits on the traced image; [`dragged`] is what a drag of each handle does.
 
 use crate::app::transform::math::{View, closest_on_axis, ray_plane, screen_angle, to_segment};
+use crate::app::viewport_handles::{HIT_POINTS, HOT};
 use eframe::egui::{self, Color32, Pos2, Stroke};
 use glam::{Mat3, Vec2, Vec3};
 use sinew_core::deform::{Falloff, Kelvinlet, KelvinletBrush};
 
-/// How near a handle the pointer must be to take it, in points.
-const HIT_POINTS: f32 = 7.0;
 /// Radius of the centre dot, in points.
 const CENTRE_POINTS: f32 = 5.0;
 /// Points on the twist ring.
@@ -34,8 +33,6 @@ const AXIS_COLORS: [Color32; 3] = [
     Color32::from_rgb(110, 200, 80),
     Color32::from_rgb(80, 140, 240),
 ];
-/// The handle under the pointer or being dragged (the transform gizmo's highlight).
-const HOT: Color32 = Color32::from_rgb(255, 220, 90);
 
 /// A part of the Kelvinlet gizmo the pointer can take.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

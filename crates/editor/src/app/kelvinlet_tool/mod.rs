@@ -22,6 +22,7 @@ use super::check::commit;
 use super::editor_state::EditorState;
 use super::pick::PickAnswer;
 use super::transform::math::View;
+use super::viewport_handles::{DragFrame, commit_deformer, deformer_index, handle_press};
 use eframe::egui;
 use glam::{Vec2, Vec3};
 use sinew_core::deform::{Deformer, Kelvinlet, KelvinletBrush};
@@ -169,26 +170,18 @@ impl KelvinletTool {
         let hovered = pointer
             .filter(|_| !alt && self.drag.is_none())
             .and_then(|p| gizmo.hit(Vec2::new(p.x, p.y)));
-        if let (Some(p), Some(handle)) = (pointer, hovered) {
-            // A small target under the pointer takes the press from the viewport, as the
-            // transform gizmo's does.
-            let target = egui::Rect::from_center_size(p, egui::vec2(16.0, 16.0));
-            let id = egui::Id::unique("sinew kelvinlet gizmo");
-            let response = ui.interact(target, id, egui::Sense::drag());
-            if response.drag_started_by(egui::PointerButton::Primary) {
-                let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(p);
-                let at = Vec2::new(origin.x, origin.y);
-                if let Some(k) = selected(scene, state) {
-                    self.drag = Some(Drag {
-                        id: k.1.id,
-                        handle: gizmo.hit(at).unwrap_or(handle),
-                        last: at,
-                        before: (scene.deformers.clone(), state.deformer),
-                        created: false,
-                    });
-                    self.step(&ctx, &view, scene, state);
-                }
-            }
+        if let (Some(p), Some(handle)) = (pointer, hovered)
+            && let Some(at) = handle_press(ui, p, "sinew kelvinlet gizmo")
+            && let Some(k) = selected(scene, state)
+        {
+            self.drag = Some(Drag {
+                id: k.1.id,
+                handle: gizmo.hit(at).unwrap_or(handle),
+                last: at,
+                before: (scene.deformers.clone(), state.deformer),
+                created: false,
+            });
+            self.step(&ctx, &view, scene, state);
         }
         let hot = self.drag.as_ref().map(|d| d.handle).or(hovered);
         // Drawn as the Kelvinlet is now (after this frame's step).
@@ -210,32 +203,21 @@ impl KelvinletTool {
         let Some(drag) = self.drag.as_mut() else {
             return;
         };
-        let (down, cancel, shift) = ctx.input(|i| {
-            (
-                i.pointer.primary_down(),
-                i.pointer.secondary_pressed(),
-                i.modifiers.shift,
-            )
-        });
-        if cancel {
+        let input = DragFrame::read(ctx);
+        if input.cancel {
             self.cancel(scene, state);
             return;
         }
-        let Some(i) = scene.deformers.iter().position(|d| d.id() == drag.id) else {
+        let Some(i) = deformer_index(scene, drag.id) else {
             self.drag = None;
             return;
         };
-        if let (Some(p), Deformer::Kelvinlet(k)) = (ctx.pointer_latest_pos(), &scene.deformers[i]) {
-            let now = Vec2::new(p.x, p.y);
-            let moved = dragged(k, drag.handle, view, drag.last, now, shift);
+        if let (Some(now), Deformer::Kelvinlet(k)) = (input.pointer, &scene.deformers[i]) {
+            let moved = dragged(k, drag.handle, view, drag.last, now, input.shift);
             drag.last = now;
-            if moved != *k
-                && let Err(e) = commit(scene, |s| s.deformers[i] = Deformer::Kelvinlet(moved))
-            {
-                state.notice = Some(e.to_string());
-            }
+            commit_deformer(scene, state, i, Deformer::Kelvinlet(moved));
         }
-        if !down {
+        if !input.down {
             let drag = self.drag.take().expect("a drag in progress");
             let still = matches!(
                 &scene.deformers[i],

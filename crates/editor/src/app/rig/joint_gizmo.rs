@@ -7,6 +7,7 @@
 use super::joint_modal::{self, JointKind, JointModal};
 use crate::app::transform::math::View;
 use crate::app::transform::{Constraint, Gizmo, Handle, Kind};
+use crate::app::viewport_handles::handle_press;
 use eframe::egui;
 use glam::{Vec2, Vec3};
 use sinew_core::deform::Skin;
@@ -74,16 +75,7 @@ pub fn gizmo_ui(
         .filter(|p| input.rect.contains(*p));
     let hovered = pointer.and_then(|p| gizmo.hit(Vec2::new(p.x, p.y)));
     if let Some(p) = pointer.filter(|_| hovered.is_some() || drag.is_some()) {
-        // A small target under the pointer takes the press from the viewport's click.
-        let target = egui::Rect::from_center_size(p, egui::vec2(16.0, 16.0));
-        let response = ui.interact(
-            target,
-            egui::Id::unique("sinew joint gizmo"),
-            egui::Sense::drag(),
-        );
-        if response.drag_started_by(egui::PointerButton::Primary) {
-            let origin = ui.input(|i| i.pointer.press_origin()).unwrap_or(p);
-            let start = Vec2::new(origin.x, origin.y);
+        if let Some(start) = handle_press(ui, p, "sinew joint gizmo") {
             let handle = gizmo.hit(start).or(hovered);
             *drag = handle.and_then(|handle| {
                 let mut modal = JointModal::new(

@@ -1,5 +1,5 @@
-//! Blender's keyboard transforms of joints: R turns the selected joints of the posed skeleton
-//! (pose mode), G moves them in the rest pose (edit mode). As the brushes' (see
+//! Blender's keyboard transforms of joints: R turns and G moves the selected joints of the posed
+//! skeleton (pose mode), G moves them in the rest pose (edit mode). As the brushes' (see
 //! `transform::modal`): the pointer drives it, X, Y or Z holds it to a world axis (again: the
 //! active joint's own axis; a third time: free), typed digits give the exact amount (degrees or
 //! units), Ctrl snaps, Enter or a left click confirms, Escape or a right click puts the project
@@ -22,6 +22,8 @@ pub enum JointKind {
     Turn,
     /// Moves the rest joints (G in edit mode).
     Move,
+    /// Moves the posed joints, their descendants with them (G in pose mode).
+    PoseMove,
 }
 
 /// A keyboard transform of joints in progress.
@@ -46,7 +48,7 @@ pub struct JointModal {
 }
 
 /// Where a transform of `kind` of the joints `ids` of `skin` is centred (their mean position,
-/// posed for a turn, at rest for a move) and the own axes it uses (the world rotation of
+/// posed in pose mode, at rest for a move in edit mode) and the own axes it uses (the world rotation of
 /// `active`, else of the last selected joint); `None` when none of them is in the skin.
 pub fn frame(
     kind: JointKind,
@@ -55,7 +57,7 @@ pub fn frame(
     active: Option<JointId>,
 ) -> Option<(Vec3, Quat)> {
     let space = match kind {
-        JointKind::Turn => Space::Posed,
+        JointKind::Turn | JointKind::PoseMove => Space::Posed,
         JointKind::Move => Space::Rest,
     };
     let frames = skeleton::world_frames(skin, space);
@@ -105,13 +107,16 @@ impl JointModal {
         let mut text = match self.kind {
             JointKind::Turn => "Rotate joints".to_owned(),
             JointKind::Move => "Move joints".to_owned(),
+            JointKind::PoseMove => "Move posed joints".to_owned(),
         };
         let typed = &self.typing.typed;
         let constraint = match (self.kind, self.typing.constraint) {
-            (JointKind::Move, None) if !typed.is_empty() => Some(Constraint {
-                axis: 0,
-                local: false,
-            }),
+            (JointKind::Move | JointKind::PoseMove, None) if !typed.is_empty() => {
+                Some(Constraint {
+                    axis: 0,
+                    local: false,
+                })
+            }
             (_, c) => c,
         };
         if let Some(c) = constraint {
@@ -183,7 +188,7 @@ impl JointModal {
                 let turn = Quat::from_axis_angle(axis.normalize(), degrees.to_radians());
                 skeleton::turn_posed(scene, &self.start, &self.ids, |_| turn);
             }
-            JointKind::Move => {
+            JointKind::Move | JointKind::PoseMove => {
                 let delta = match self.typing.amount() {
                     Some(amount) => {
                         let c = self.typing.constraint.unwrap_or(Constraint {
@@ -200,7 +205,11 @@ impl JointModal {
                         d
                     }
                 };
-                skeleton::move_rest(scene, &self.start, &self.ids, delta);
+                if self.kind == JointKind::Move {
+                    skeleton::move_rest(scene, &self.start, &self.ids, delta);
+                } else if let Err(e) = skeleton::move_posed(scene, &self.start, &self.ids, delta) {
+                    self.shown = format!("refused: {e}");
+                }
             }
         }
     }

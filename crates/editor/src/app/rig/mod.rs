@@ -1,8 +1,8 @@
 //! Rigging modes, as Blender's armature modes: **Object** (the default: brushes are edited),
 //! **Edit** (Tab: the selected skin's rest skeleton; click the surface to add a joint inside the
 //! shape, G moves joints, X deletes them, the properties panel renames them; the viewport shows
-//! the rest pose) and **Pose** (Ctrl+Tab: R turns the selected joints of the posed skeleton; the
-//! viewport shows the posed shape). In both, the bones are drawn over the image and a click on a
+//! the rest pose) and **Pose** (Ctrl+Tab: R turns and G moves the selected joints of the posed
+//! skeleton; poses have no scale, so there is no S; the viewport shows the posed shape). In both, the bones are drawn over the image and a click on a
 //! bone selects its joint (Shift+click adds or takes it out).
 //!
 //! The mode and the selected joints are editor state ([`EditorState::rig_mode`],
@@ -142,7 +142,7 @@ impl Rig {
 
     /// Switches modes on Tab (edit ↔ object; pose → edit) and Ctrl+Tab (pose ↔ object; edit →
     /// pose); in edit mode G moves and X or Delete deletes the selected joints, in pose mode R
-    /// turns them; steps the joint transform in progress. Takes the keys it uses before the
+    /// turns and G moves them; steps the joint transform in progress. Takes the keys it uses before the
     /// shortcuts see them.
     pub fn keys(&mut self, ctx: &egui::Context, scene: &mut Scene, state: &mut EditorState) {
         if self.swallow && ctx.input(|i| !i.pointer.any_down() && !i.pointer.any_released()) {
@@ -199,6 +199,8 @@ impl Rig {
         }
         let kind = if edit {
             pressed(Modifiers::NONE, Key::G).then_some(JointKind::Move)
+        } else if pressed(Modifiers::NONE, Key::G) {
+            Some(JointKind::PoseMove)
         } else {
             pressed(Modifiers::NONE, Key::R).then_some(JointKind::Turn)
         };

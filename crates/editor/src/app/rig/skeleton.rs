@@ -286,6 +286,15 @@ fn topmost(skin: &Skin, ids: &BTreeSet<JointId>) -> Vec<usize> {
         .collect()
 }
 
+/// The world rotation of joint `j`'s parent in `frames` (of `skin`, [`world_frames`]); the
+/// identity for a root.
+fn parent_rotation(skin: &Skin, frames: &[(Quat, Vec3)], j: usize) -> Quat {
+    skin.joints[j]
+        .parent
+        .and_then(|p| frames.get(p as usize))
+        .map_or(Quat::IDENTITY, |f| f.0)
+}
+
 /// `start`'s skin `id` with the joints `ids` turned in the posed skeleton by `turn` (a world
 /// rotation) about their own posed positions, written into `scene`; a joint with a selected
 /// ancestor turns with it only.
@@ -301,14 +310,32 @@ pub fn turn_posed(
     let frames = world_frames(start, Space::Posed);
     let mut turned = start.clone();
     for j in topmost(start, ids) {
-        let parent = start.joints[j]
-            .parent
-            .and_then(|p| frames.get(p as usize))
-            .map_or(Quat::IDENTITY, |f| f.0);
+        let parent = parent_rotation(start, &frames, j);
         let local = start.joints[j].posed.rotation.normalize();
         turned.joints[j].posed.rotation = (parent.inverse() * turn(j) * parent * local).normalize();
     }
     *skin = turned;
+}
+
+/// `start`'s skin `id` with the joints `ids` moved by the world vector `delta` in the posed
+/// skeleton, written into `scene` when the loader's validation passes: each joint's posed
+/// translation changes in its parent's posed frame (a root's is the pose's translation), its
+/// descendants follow, and a joint with a selected ancestor moves with it only. The rest pose is
+/// left alone. Skins have no "connected" flag, so every joint moves as Blender's disconnected
+/// bones do: moving a child stretches its parent's bone in the pose.
+pub fn move_posed(
+    scene: &mut Scene,
+    start: &Skin,
+    ids: &BTreeSet<JointId>,
+    delta: Vec3,
+) -> Result<(), ValidationError> {
+    let frames = world_frames(start, Space::Posed);
+    let mut moved = start.clone();
+    for j in topmost(start, ids) {
+        let parent = parent_rotation(start, &frames, j);
+        moved.joints[j].posed.translation += parent.inverse() * delta;
+    }
+    commit_skin(scene, start.id, |skin| *skin = moved)
 }
 
 /// `start`'s skin with the joints `ids` moved by the world vector `delta` in the rest pose,
@@ -323,11 +350,8 @@ pub fn move_rest(scene: &mut Scene, start: &Skin, ids: &BTreeSet<JointId>, delta
         .filter(|&j| ids.contains(&start.joints[j].id))
         .collect();
     for &j in &picked {
-        let parent_rotation = start.joints[j]
-            .parent
-            .and_then(|p| frames.get(p as usize))
-            .map_or(Quat::IDENTITY, |f| f.0);
-        let local = parent_rotation.inverse() * delta;
+        let parent_turn = parent_rotation(start, &frames, j);
+        let local = parent_turn.inverse() * delta;
         // A selected parent moves too: its move already carries this joint.
         let parent_moves = start.joints[j]
             .parent
@@ -463,6 +487,59 @@ mod tests {
                 .zip(&start.joints)
                 .all(|(a, b)| a.rest == b.rest),
             "the rest pose is left alone"
+        );
+    }
+
+    #[test]
+    fn a_posed_move_carries_the_descendants_once_and_leaves_the_rest_pose() {
+        let (mut scene, id) = creature();
+        let start = skin(&scene, id).unwrap().1.clone();
+        let neck = joint_named(&scene, id, "neck");
+        // The neck turned first, so its children's frames are not the world's.
+        let quarter = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+        turn_posed(&mut scene, &start, &[start.joints[neck].id].into(), |_| {
+            quarter
+        });
+        let turned = skin(&scene, id).unwrap().1.clone();
+        let head = neck + 1;
+        let ids = [turned.joints[neck].id, turned.joints[head].id].into();
+        let delta = Vec3::new(0.0, 0.25, -0.5);
+        move_posed(&mut scene, &turned, &ids, delta).unwrap();
+        let (_, s) = skin(&scene, id).unwrap();
+        let (a, b) = (
+            world_frames(&turned, Space::Posed),
+            world_frames(s, Space::Posed),
+        );
+        let below: Vec<usize> = (0..a.len())
+            .filter(|&j| chain(&turned, &[turned.joints[j].id].into())[neck])
+            .collect();
+        assert!(below.contains(&head) && below.len() >= 3, "{below:?}");
+        for j in 0..a.len() {
+            let want = if below.contains(&j) {
+                a[j].1 + delta
+            } else {
+                a[j].1
+            };
+            assert!(
+                (b[j].1 - want).length() < 1e-5,
+                "joint {j}: {} {want}",
+                b[j].1
+            );
+            assert_eq!(b[j].0, a[j].0, "no joint turns");
+        }
+        assert!(
+            s.joints
+                .iter()
+                .zip(&turned.joints)
+                .all(|(x, y)| x.rest == y.rest)
+        );
+        // A root's move is the pose's translation, to the bit.
+        let root = [turned.joints[0].id].into();
+        move_posed(&mut scene, &turned, &root, delta).unwrap();
+        let (_, s) = skin(&scene, id).unwrap();
+        assert_eq!(
+            s.joints[0].posed.translation,
+            turned.joints[0].posed.translation + delta
         );
     }
 

@@ -16,12 +16,7 @@ pub const SIZE: [f32; 2] = [900.0, 560.0];
 
 /// The editor on `project`, without a GPU (nothing is rendered to pixels).
 pub fn harness(project: Project) -> Harness<'static, SinewApp> {
-    let mut harness = Harness::builder()
-        .with_size(SIZE)
-        .with_max_steps(64)
-        .build_eframe(|cc| SinewApp::with_persisted(&cc.egui_ctx, project, Persisted::default()));
-    harness.run();
-    harness
+    harness_with(project, Persisted::default(), false)
 }
 
 /// The editor on the default creature, without a GPU.
@@ -68,6 +63,58 @@ pub fn click_with(
     h.run();
 }
 
+/// A pointer event at `pos`: a move, or `button` pressed (`true`) or released.
+pub fn pointer(h: &mut Harness<'_, SinewApp>, pos: Pos2, button: Option<(PointerButton, bool)>) {
+    h.event(match button {
+        None => egui::Event::PointerMoved(pos),
+        Some((button, pressed)) => egui::Event::PointerButton {
+            pos,
+            button,
+            pressed,
+            modifiers: Modifiers::NONE,
+        },
+    });
+    h.run();
+}
+
+/// The primary button pressed (`true`) or released at `pos`.
+pub fn press(h: &mut Harness<'_, SinewApp>, pos: Pos2, pressed: bool) {
+    pointer(h, pos, Some((PointerButton::Primary, pressed)));
+}
+
+/// The persisted state with only the deformer panel open (the viewport wider, the deformer's
+/// handles shown).
+pub fn deformers_only() -> Persisted {
+    Persisted {
+        panels: sinew_editor::app::Panels {
+            outliner: false,
+            properties: false,
+            deformers: true,
+            ..Default::default()
+        },
+        ..Persisted::default()
+    }
+}
+
+/// The editor on `project` with `persisted`'s panels, rendered on wgpu for snapshots when
+/// `wgpu` is set.
+pub fn harness_with(
+    project: Project,
+    persisted: Persisted,
+    wgpu: bool,
+) -> Harness<'static, SinewApp> {
+    let builder = Harness::builder().with_size(SIZE).with_max_steps(64);
+    let builder = if wgpu {
+        builder.wgpu().with_render_cursor(false)
+    } else {
+        builder
+    };
+    let mut h =
+        builder.build_eframe(|cc| SinewApp::with_persisted(&cc.egui_ctx, project, persisted));
+    h.run();
+    h
+}
+
 /// A primary click at `pos`: move, press, release.
 pub fn click_at(h: &mut Harness<'_, SinewApp>, pos: Pos2) {
     click_with(h, pos, PointerButton::Primary, Modifiers::NONE);
@@ -101,14 +148,7 @@ pub fn snapshot(h: &mut Harness<'_, SinewApp>, name: &str) {
 
 /// The editor on `project`, rendered on wgpu for snapshots.
 pub fn snapshot_harness_of(project: Project) -> Harness<'static, SinewApp> {
-    let mut h = Harness::builder()
-        .with_size(SIZE)
-        .with_max_steps(64)
-        .wgpu()
-        .with_render_cursor(false)
-        .build_eframe(|cc| SinewApp::with_persisted(&cc.egui_ctx, project, Persisted::default()));
-    h.run();
-    h
+    harness_with(project, Persisted::default(), true)
 }
 
 /// The editor on the default creature, rendered on wgpu for snapshots.
