@@ -159,6 +159,12 @@ impl SinewApp {
         &self.state
     }
 
+    /// The editor state, to set up as the UI would (tests and benches: the 3D cursor where a
+    /// Shift+right click would put it).
+    pub fn state_mut(&mut self) -> &mut EditorState {
+        &mut self.state
+    }
+
     /// The project, to edit as a panel would (tests and benches); the frame after settles it.
     pub fn project_mut(&mut self) -> &mut Project {
         &mut self.project

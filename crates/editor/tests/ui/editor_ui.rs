@@ -374,12 +374,6 @@ fn a_click_in_a_deformed_view_selects_along_the_curved_ray() {
     );
 }
 
-/// Shift+clicks the outliner row `name`: adds it to the selection as the active brush.
-fn shift_click_row(h: &mut egui_kittest::Harness<'_, sinew_editor::app::SinewApp>, name: &str) {
-    let at = h.get_by_role_and_label(Role::Button, name).rect().center();
-    common::click_with(h, at, PointerButton::Primary, Modifiers::SHIFT);
-}
-
 #[test]
 fn delete_duplicate_and_hide_act_on_every_selected_brush_in_one_step() {
     let mut h = default_harness();
@@ -391,7 +385,7 @@ fn delete_duplicate_and_hide_act_on_every_selected_brush_in_one_step() {
     );
     h.get_by_role_and_label(Role::Button, "head").click();
     h.run();
-    shift_click_row(&mut h, "body");
+    common::shift_click_row(&mut h, "body");
     let steps = h.state().history().undo_len();
 
     // H hides both, H again shows both; neither is a project change.
@@ -444,7 +438,7 @@ fn delete_duplicate_and_hide_act_on_every_selected_brush_in_one_step() {
     // back exactly.
     h.get_by_role_and_label(Role::Button, "body").click();
     h.run();
-    shift_click_row(&mut h, "head");
+    common::shift_click_row(&mut h, "head");
     h.key_press(Key::Delete);
     h.run();
     let deleted = scene(&h);
@@ -474,7 +468,7 @@ fn frame_selected_frames_every_selected_brush() {
     h.run();
     let head = h.state().state().camera;
     assert!((head.target - bounds("head").center()).length() < 1e-5);
-    shift_click_row(&mut h, "tail tip");
+    common::shift_click_row(&mut h, "tail tip");
     h.key_press(Key::F);
     h.run();
     let both = h.state().state().camera;

@@ -21,6 +21,7 @@ mod overlays_ui;
 mod recovery_window;
 mod rig_ui;
 mod timeline_ui;
+mod toolbar_ui;
 mod transform_ui;
 mod weights_ui;
 mod window;

@@ -299,8 +299,7 @@ fn snapshot_of_a_mirrored_edit() {
 
 /// Shift+clicks the top-level brush `name` in the outliner: adds it to the selection, active.
 fn shift_select(h: &mut Harness<'_, SinewApp>, name: &str) -> usize {
-    let at = h.get_by_role_and_label(Role::Button, name).rect().center();
-    common::click_with(h, at, PointerButton::Primary, Modifiers::SHIFT);
+    common::shift_click_row(h, name);
     index_of(&scene(h), name)
 }
 

@@ -1,7 +1,8 @@
 //! Moving, turning and scaling the selected brushes in the viewport: the gizmo (picked from a
 //! small toolbar in the viewport's bottom-right corner, with the world's or the brush's own axes), Blender's
 //! keyboard transforms (G, R, S), and mirror editing (the toolbar's Mirror X/Y/Z). Several
-//! selected brushes move together about their median point (`session::Session`).
+//! selected brushes move together, turning and scaling about the toolbar's pivot (the median
+//! point by default; `session::Session`).
 //!
 //! The editor calls [`Sculpt`] at four points of each frame: [`Sculpt::keys`] before the panels
 //! (a keyboard transform takes the keys before the shortcuts see them), [`Sculpt::viewport_ui`]
@@ -18,7 +19,7 @@ mod session;
 pub use gizmo::ARROW_POINTS;
 pub(crate) use gizmo::{Gizmo, Handle};
 pub(crate) use modal::{Outcome, Typing};
-pub use session::{Constraint, Kind, MOVE_STEP, ROTATE_STEP, SCALE_STEP};
+pub use session::{Constraint, Kind, MOVE_STEP, Pivot, ROTATE_STEP, SCALE_STEP};
 
 use super::brush_path::BrushPath;
 use super::editor_state::EditorState;
@@ -103,6 +104,8 @@ pub struct Sculpt {
     pub tool: Tool,
     /// Gizmo axes are the brush's own rather than the world's.
     pub local: bool,
+    /// What turns and scales are about.
+    pub pivot: Pivot,
     /// Mirror editing across this axis's plane, when on.
     pub mirror: Option<MirrorAxis>,
     /// The viewport as last drawn.
@@ -114,6 +117,8 @@ pub struct Sculpt {
     /// A click ended a keyboard transform: the pointer is the transform's until released.
     swallow: bool,
     follow: MirrorFollow,
+    /// The toolbar's size as last laid out (its corner is placed by it).
+    toolbar_size: Option<egui::Vec2>,
 }
 
 impl Sculpt {
@@ -188,7 +193,8 @@ impl Sculpt {
             found
         });
         let Some(kind) = kind else { return };
-        if let Some(session) = Session::begin(scene, &selected, Vec2::new(pointer.x, pointer.y)) {
+        let pointer = Vec2::new(pointer.x, pointer.y);
+        if let Some(session) = Session::begin(scene, &selected, pointer, self.pivot, state.cursor) {
             self.modal = Some(Modal::new(kind, session, scene));
             self.saved_notice = Some(state.notice.take());
         }
@@ -254,7 +260,8 @@ impl Sculpt {
             self.drag = None;
             return;
         };
-        let Some(session) = Session::begin(scene, &selected, Vec2::ZERO) else {
+        let (pivot, cursor) = (self.pivot, state.cursor);
+        let Some(session) = Session::begin(scene, &selected, Vec2::ZERO, pivot, cursor) else {
             return;
         };
         // During a drag the gizmo stays where the drag began, as Blender's does.
@@ -287,7 +294,7 @@ impl Sculpt {
                     Some(Drag {
                         handle,
                         kind,
-                        session: Session::begin(scene, &selected, start)?,
+                        session: Session::begin(scene, &selected, start, pivot, cursor)?,
                         start_scene: scene.clone(),
                     })
                 });
@@ -316,42 +323,71 @@ impl Sculpt {
         gizmo.paint(&ui.painter_at(rect), hot);
     }
 
-    /// The tool, orientation and mirror buttons in the viewport's bottom-right corner (the
-    /// floor, out of the way of the shape and of the Overlays button above).
+    /// The tool, orientation, pivot and mirror buttons in the viewport's bottom-right corner
+    /// (the floor, out of the way of the shape and of the Overlays button above). Each row
+    /// wraps where the viewport is narrower than it, so every button stays in view.
     fn toolbar_ui(&mut self, ui: &mut egui::Ui, rect: egui::Rect) {
-        egui::Area::new(egui::Id::unique("sinew transform toolbar"))
-            .fixed_pos(rect.right_bottom() + egui::vec2(-6.0, -6.0))
+        const MARGIN: f32 = 6.0;
+        const PADDING: f32 = 3.0;
+        let shown = egui::Area::new(egui::Id::unique("sinew transform toolbar"))
+            .fixed_pos(rect.right_bottom() + egui::vec2(-MARGIN, -MARGIN))
             .pivot(egui::Align2::RIGHT_BOTTOM)
             .constrain_to(rect)
             .show(ui.ctx(), |ui| {
                 egui::Frame::new()
                     .fill(egui::Color32::from_black_alpha(140))
                     .corner_radius(4.0)
-                    .inner_margin(3.0)
+                    .inner_margin(PADDING)
                     .show(ui, |ui| {
+                        ui.set_max_width((rect.width() - 2.0 * (MARGIN + PADDING)).max(0.0));
                         ui.spacing_mut().item_spacing.x = 2.0;
-                        ui.horizontal(|ui| {
+                        // A button that does not fit its row goes to the next one whole.
+                        ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
+                        ui.horizontal_wrapped(|ui| {
                             for tool in Tool::ALL {
                                 ui.selectable_value(&mut self.tool, tool, tool.label());
                             }
                         });
-                        ui.horizontal(|ui| {
-                            ui.toggle_value(&mut self.local, "Local")
-                                .on_hover_text("Gizmo axes: the brush's own (on) or the world's");
-                            ui.separator();
-                            ui.label("Mirror");
-                            for axis in MirrorAxis::ALL {
-                                let on = self.mirror == Some(axis);
-                                let across = axis.label().to_lowercase();
-                                let button = ui.selectable_label(on, axis.label()).on_hover_text(
-                                    format!("Edit the brush's partner across {across} = 0 too"),
-                                );
-                                if button.clicked() {
-                                    self.mirror = (!on).then_some(axis);
-                                }
-                            }
-                        });
+                        ui.horizontal_wrapped(|ui| self.orientation_ui(ui));
+                        ui.horizontal_wrapped(|ui| self.mirror_ui(ui));
                     });
             });
+        // The area is placed by its size of the frame before: when the rows wrapped anew (the
+        // viewport changed width), lay the frame out again rather than show it out of place.
+        let size = shown.response.rect.size();
+        if self.toolbar_size.is_some_and(|last| last != size) {
+            ui.ctx().request_discard("the toolbar's rows wrapped anew");
+        }
+        self.toolbar_size = Some(size);
+    }
+
+    /// The toolbar's gizmo axes (Local) and pivot.
+    fn orientation_ui(&mut self, ui: &mut egui::Ui) {
+        ui.toggle_value(&mut self.local, "Local")
+            .on_hover_text("Gizmo axes: the brush's own (on) or the world's");
+        egui::ComboBox::from_label("Pivot")
+            .selected_text(self.pivot.label())
+            .show_ui(ui, |ui| {
+                for pivot in Pivot::ALL {
+                    ui.selectable_value(&mut self.pivot, pivot, pivot.label());
+                }
+            })
+            .response
+            .on_hover_text("What Rotate and Scale turn and scale the selected brushes about");
+    }
+
+    /// The toolbar's mirror axes.
+    fn mirror_ui(&mut self, ui: &mut egui::Ui) {
+        ui.label("Mirror");
+        for axis in MirrorAxis::ALL {
+            let on = self.mirror == Some(axis);
+            let across = axis.label().to_lowercase();
+            let button = ui
+                .selectable_label(on, axis.label())
+                .on_hover_text(format!("Edit the brush's partner across {across} = 0 too"));
+            if button.clicked() {
+                self.mirror = (!on).then_some(axis);
+            }
+        }
     }
 }

@@ -200,14 +200,52 @@ pub enum Change {
     Scale(f32),
 }
 
-/// A transform of the selected brushes from the state they had when it began, about a common
-/// pivot: the median point (mean) of their origins in the world, Blender's default.
+/// What turns and scales are about, as Blender's Transform Pivot Point (moves are the same
+/// under every pivot).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pivot {
+    /// The mean of the brushes' origins in the world (Blender's default).
+    #[default]
+    MedianPoint,
+    /// Each brush about its own origin (the gizmo sits at the median point).
+    IndividualOrigins,
+    /// The 3D cursor.
+    Cursor,
+    /// The active brush's origin.
+    ActiveElement,
+}
+
+impl Pivot {
+    /// Every pivot, in the order the toolbar lists them.
+    pub const ALL: [Pivot; 4] = [
+        Pivot::MedianPoint,
+        Pivot::IndividualOrigins,
+        Pivot::Cursor,
+        Pivot::ActiveElement,
+    ];
+
+    /// The name the toolbar shows (Blender's).
+    pub fn label(self) -> &'static str {
+        match self {
+            Pivot::MedianPoint => "Median point",
+            Pivot::IndividualOrigins => "Individual origins",
+            Pivot::Cursor => "3D cursor",
+            Pivot::ActiveElement => "Active element",
+        }
+    }
+}
+
+/// A transform of the selected brushes from the state they had when it began, about a
+/// [`Pivot`]: by default the median point (mean) of their origins in the world.
 #[derive(Debug, Clone)]
 pub struct Session {
     /// The brushes it moves: the selection without brushes inside a selected group.
     items: Vec<Item>,
-    /// The pivot in the world: where the gizmo sits, what turns and scales are about.
+    /// The pivot in the world (the median point for individual origins): where the gizmo
+    /// sits, what turns and scales are about.
     pub origin: Vec3,
+    /// Each brush turns and scales about its own origin instead of `origin`.
+    individual: bool,
     /// The active brush's rotation in the world (the gizmo's local axes).
     pub rotation: Mat3,
     /// The pointer when the session began.
@@ -218,10 +256,17 @@ pub struct Session {
 
 impl Session {
     /// A session on the brushes at `selected` (the active one first) with the pointer at
-    /// `pointer`; `None` without an active brush.
-    pub fn begin(scene: &Scene, selected: &[BrushPath], pointer: Vec2) -> Option<Self> {
+    /// `pointer`, turning and scaling about `pivot` (`cursor`: the 3D cursor); `None` without
+    /// an active brush.
+    pub fn begin(
+        scene: &Scene,
+        selected: &[BrushPath],
+        pointer: Vec2,
+        pivot: Pivot,
+        cursor: Vec3,
+    ) -> Option<Self> {
         let active = selected.first()?;
-        let (_, rotation) = world_pose(
+        let (active_origin, rotation) = world_pose(
             parent_frame(scene, active),
             &brush(scene, active)?.transform,
         );
@@ -230,8 +275,14 @@ impl Session {
             .filter_map(|p| Item::begin(scene, p))
             .collect();
         let sum = items.iter().fold(Vec3::ZERO, |s, i| s + i.origin);
+        let median = sum / items.len().max(1) as f32;
         Some(Self {
-            origin: sum / items.len().max(1) as f32,
+            origin: match pivot {
+                Pivot::MedianPoint | Pivot::IndividualOrigins => median,
+                Pivot::Cursor => cursor,
+                Pivot::ActiveElement => active_origin,
+            },
+            individual: pivot == Pivot::IndividualOrigins,
             items,
             rotation,
             start_pointer: pointer,
@@ -250,7 +301,12 @@ impl Session {
     pub fn apply(&self, scene: &mut Scene, change: Change) {
         for item in &self.items {
             if let Some(b) = brush_mut(scene, &item.path).filter(|b| b.id == item.id) {
-                b.transform = item.changed(change, self.origin);
+                let pivot = if self.individual {
+                    item.origin
+                } else {
+                    self.origin
+                };
+                b.transform = item.changed(change, pivot);
             }
         }
     }
@@ -398,7 +454,14 @@ mod tests {
 
     fn session(pointer: Vec2) -> (Scene, Session) {
         let scene = Scene::default_scene();
-        let s = Session::begin(&scene, &[BrushPath::top(0)], pointer).unwrap();
+        let s = Session::begin(
+            &scene,
+            &[BrushPath::top(0)],
+            pointer,
+            Pivot::MedianPoint,
+            Vec3::ZERO,
+        )
+        .unwrap();
         (scene, s)
     }
 
@@ -438,7 +501,14 @@ mod tests {
         let selected = [inner.clone(), top.clone()];
         let o = [&top, &inner].map(|p| world_origin(&scene, p));
         assert!(near(o[1], Vec3::new(0.0, 2.0, -1.0)), "{}", o[1]);
-        let s = Session::begin(&scene, &selected, Vec2::ZERO).unwrap();
+        let s = Session::begin(
+            &scene,
+            &selected,
+            Vec2::ZERO,
+            Pivot::MedianPoint,
+            Vec3::ZERO,
+        )
+        .unwrap();
         let pivot = (o[0] + o[1]) / 2.0;
         assert!(near(s.origin, pivot), "the median point: {}", s.origin);
 
@@ -500,10 +570,48 @@ mod tests {
     }
 
     #[test]
+    fn each_pivot_turns_the_brushes_about_its_own_point() {
+        let scene = a_brush_and_a_grouped_one();
+        let (top, inner) = (BrushPath::top(0), BrushPath::top(1).child(0));
+        let o = [&top, &inner].map(|p| world_origin(&scene, p));
+        let cursor = Vec3::new(0.0, 0.0, 3.0);
+        let turn = Mat3::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        let y = About::Held(Constraint {
+            axis: 1,
+            local: false,
+        });
+        // The grouped brush is active: its origin is the active element's.
+        let pivots = [
+            (Pivot::MedianPoint, Some((o[0] + o[1]) / 2.0)),
+            (Pivot::IndividualOrigins, None),
+            (Pivot::Cursor, Some(cursor)),
+            (Pivot::ActiveElement, Some(o[1])),
+        ];
+        for (pivot, about) in pivots {
+            let selected = [inner.clone(), top.clone()];
+            let s = Session::begin(&scene, &selected, Vec2::ZERO, pivot, cursor).unwrap();
+            let mut turned = scene.clone();
+            s.apply(&mut turned, Change::Turn(y, 90.0));
+            for (p, o) in [&top, &inner].into_iter().zip(o) {
+                let want = about.map_or(o, |c| c + turn * (o - c));
+                let got = world_origin(&turned, p);
+                assert!(near(got, want), "{pivot:?} {p:?}: {got}, expected {want}");
+            }
+        }
+    }
+
+    #[test]
     fn a_brush_inside_a_selected_group_moves_with_the_group_only() {
         let scene = a_brush_and_a_grouped_one();
         let (group, inner) = (BrushPath::top(1), BrushPath::top(1).child(0));
-        let s = Session::begin(&scene, &[inner.clone(), group], Vec2::ZERO).unwrap();
+        let s = Session::begin(
+            &scene,
+            &[inner.clone(), group],
+            Vec2::ZERO,
+            Pivot::MedianPoint,
+            Vec3::ZERO,
+        )
+        .unwrap();
         let before = world_origin(&scene, &inner);
         let mut moved = scene.clone();
         s.apply(&mut moved, Change::By(Vec3::Y));

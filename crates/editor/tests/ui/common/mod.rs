@@ -63,6 +63,12 @@ pub fn click_with(
     h.run();
 }
 
+/// Shift+clicks the outliner row `name`: adds it to the selection as the active brush.
+pub fn shift_click_row(h: &mut Harness<'_, SinewApp>, name: &str) {
+    let at = h.get_by_role_and_label(Role::Button, name).rect().center();
+    click_with(h, at, PointerButton::Primary, Modifiers::SHIFT);
+}
+
 /// A pointer event at `pos`: a move, or `button` pressed (`true`) or released.
 pub fn pointer(h: &mut Harness<'_, SinewApp>, pos: Pos2, button: Option<(PointerButton, bool)>) {
     h.event(match button {
