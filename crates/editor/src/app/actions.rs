@@ -3,14 +3,17 @@
 use super::SinewApp;
 use super::add_menu::kind_name;
 use super::brush_path::{self, BrushPath};
+use super::check;
 use super::editor_state::EditorState;
 use super::files::Purpose;
 use super::orbit::AxisView;
 use super::outliner;
 use super::project::Project;
+use super::transform::frame_inside;
+use super::transform::math::{ParentFrame, transform_in};
 use eframe::egui;
 use sinew_core::bounds::Aabb;
-use sinew_core::brush::{Brush, Shape};
+use sinew_core::brush::{Brush, Shape, Transform};
 use sinew_core::ir::compile_brushes;
 use sinew_core::scene::Scene;
 use sinew_core::validate::FieldPath;
@@ -127,11 +130,7 @@ impl SinewApp {
                     state.forget_missing(scene);
                 }
             }
-            Action::Add(shape) => {
-                let brush = new_brush(scene, shape, state.cursor);
-                scene.brushes.push(brush);
-                state.select(Some(BrushPath::top(scene.brushes.len() - 1)));
-            }
+            Action::Add(shape) => add_brush(scene, state, shape),
             Action::AddDeformer(kind) => super::deformer_panel::add_deformer(scene, state, kind),
             Action::Delete => delete_selected(scene, state),
             Action::Duplicate => duplicate_selected(scene, state),
@@ -207,6 +206,57 @@ pub(super) fn selection_bounds(scene: &Scene, state: &EditorState) -> Option<Aab
         .reduce(|a, b| a.union(&b))
 }
 
+/// The group a new brush goes into: the active brush when it is a group, else the group
+/// holding it; `None` (the top level) when nothing or a top-level brush that is no group is
+/// selected.
+fn add_target(scene: &Scene, state: &EditorState) -> Option<BrushPath> {
+    let active = state.selection.as_ref()?;
+    match brush_path::brush(scene, active)?.shape {
+        Shape::Group { .. } => Some(active.clone()),
+        _ => active.parent(),
+    }
+}
+
+/// Adds a brush of `shape` at the 3D cursor, last in the group [`add_target`] names (its
+/// transform there computed through the group's frame, so it sits at the cursor in the world,
+/// unturned and at scale 1) or at the top level, through the loader's check; the new brush
+/// becomes the selection. A refused brush leaves the project as it was and says why.
+fn add_brush(scene: &mut Scene, state: &mut EditorState, shape: Shape) {
+    let group = add_target(scene, state);
+    let mut brush = new_brush(scene, shape, state.cursor);
+    if let Some(g) = &group {
+        let at_cursor = Transform {
+            translation: state.cursor,
+            ..Transform::default()
+        };
+        brush.transform = transform_in(frame_inside(scene, g), ParentFrame::of(&at_cursor));
+    }
+    let mut at = None;
+    let added = check::commit(scene, |trial| {
+        let list = match &group {
+            None => Some(&mut trial.brushes),
+            Some(g) => match brush_path::brush_mut(trial, g).map(|b| &mut b.shape) {
+                Some(Shape::Group { brushes }) => Some(brushes),
+                _ => None,
+            },
+        };
+        if let Some(list) = list {
+            list.push(brush);
+            let index = list.len() - 1;
+            at = Some(
+                group
+                    .as_ref()
+                    .map_or(BrushPath::top(index), |g| g.child(index)),
+            );
+        }
+    });
+    match (added, at) {
+        (Ok(()), Some(at)) => state.select(Some(at)),
+        (Err(e), _) => state.notice = Some(format!("cannot add the brush: {e}")),
+        (Ok(()), None) => {}
+    }
+}
+
 /// Deletes every selected brush (a brush inside a selected group goes with the group) in one
 /// edit, so one undo step; a refused delete (a list left empty) deletes none and says why.
 fn delete_selected(scene: &mut Scene, state: &mut EditorState) {
@@ -248,10 +298,16 @@ fn duplicate_selected(scene: &mut Scene, state: &mut EditorState) {
     state.also_selected.extend(copies);
 }
 
-/// A brush of `shape` at `at`, named after its kind and numbered to be unique in `scene`.
+/// A brush of `shape` at `at`, named after its kind and numbered to be unique in `scene`
+/// (groups' brushes included).
 fn new_brush(scene: &Scene, shape: Shape, at: glam::Vec3) -> Brush {
     let kind = kind_name(&shape).1;
-    let taken = |name: &str| scene.brushes.iter().any(|b| b.name == name);
+    let names: BTreeSet<&str> = brush_path::all_paths(scene)
+        .iter()
+        .filter_map(|p| brush_path::brush(scene, p))
+        .map(|b| b.name.as_str())
+        .collect();
+    let taken = |name: &str| names.contains(name);
     let name = (1..)
         .map(|i| {
             if i == 1 {

@@ -33,6 +33,11 @@ impl BrushPath {
         *self.0.last().expect("a brush path is never empty")
     }
 
+    /// The group holding this brush; `None` at the top level.
+    pub fn parent(&self) -> Option<BrushPath> {
+        (self.0.len() > 1).then(|| Self(self.0[..self.0.len() - 1].to_vec()))
+    }
+
     /// The path of the same list's brush at `index`.
     pub fn sibling(&self, index: usize) -> Self {
         let mut path = self.0.clone();

@@ -2,15 +2,18 @@
 //! (double-click), reorder and re-parent (drag a name), and set each brush's CSG op and blend
 //! radius.
 //!
-//! A drag drops between rows to reorder, or onto a group's row to go inside it (last). The moved
-//! brush keeps its own transform, so it is placed by its new parents' transforms. Every move and
-//! rename is checked with the loader's rules before it enters the project, and is one undo step.
+//! A drag drops between rows to reorder, or onto a group's row to go inside it (last). A brush
+//! that changes group keeps its place in the world (Blender's "keep transform"): its transform
+//! is recomputed in its new parents' frame. Every move and rename is checked with the loader's
+//! rules before it enters the project, and is one undo step.
 
 use super::actions::Action;
 use super::add_menu::kind_name;
 use super::brush_path::{self, BrushPath, brush, brush_mut};
 use super::check::{check, commit_brush};
 use super::editor_state::EditorState;
+use super::transform::math::{placement, transform_in};
+use super::transform::{frame_inside, parent_frame};
 use eframe::egui;
 use sinew_core::brush::{Brush, CsgOp, Shape};
 use sinew_core::scene::Scene;
@@ -58,12 +61,6 @@ fn path_of(indices: &[usize]) -> BrushPath {
     path
 }
 
-/// The group holding `path`, `None` at the top level.
-fn parent(path: &BrushPath) -> Option<BrushPath> {
-    let i = path.indices();
-    (i.len() > 1).then(|| path_of(&i[..i.len() - 1]))
-}
-
 /// `path` once the brush at `removed` was taken out of its list (`path` is not inside it).
 fn after_removal(path: &BrushPath, removed: &BrushPath) -> BrushPath {
     let (p, r) = (path.indices(), removed.indices());
@@ -106,8 +103,8 @@ pub fn move_brush(scene: &mut Scene, state: &mut EditorState, from: &BrushPath, 
 /// changes nothing.
 fn moved(scene: &Scene, from: &BrushPath, to: &Drop) -> Result<Option<(Scene, BrushPath)>, String> {
     let (list, index) = match to {
-        Drop::Before(p) => (parent(p), p.last()),
-        Drop::After(p) => (parent(p), p.last() + 1),
+        Drop::Before(p) => (p.parent(), p.last()),
+        Drop::After(p) => (p.parent(), p.last() + 1),
         Drop::Into(g) => match brush(scene, g).map(|b| &b.shape) {
             Some(Shape::Group { brushes }) => (Some(g.clone()), brushes.len()),
             _ => return Err(format!("there is no group at {}", g.field_path())),
@@ -117,11 +114,19 @@ fn moved(scene: &Scene, from: &BrushPath, to: &Drop) -> Result<Option<(Scene, Br
         return Err("a group cannot go inside itself".to_owned());
     }
     let mut trial = scene.clone();
-    let taken = brush_path::remove(&mut trial, from).map_err(|e| e.to_string())?;
+    let mut taken = brush_path::remove(&mut trial, from).map_err(|e| e.to_string())?;
     let list = list.map(|l| after_removal(&l, from));
     let mut index = index;
-    if list == parent(from) && index > from.last() {
+    let same_list = list == from.parent();
+    if same_list && index > from.last() {
         index -= 1;
+    }
+    if !same_list {
+        // Blender's "keep transform": the brush stays where it is in the world, its transform
+        // recomputed in its new parents' frame.
+        let world = placement(parent_frame(scene, from), &taken.transform);
+        let frame = list.as_ref().and_then(|g| frame_inside(&trial, g));
+        taken.transform = transform_in(frame, world);
     }
     let brushes = match &list {
         None => &mut trial.brushes,

@@ -16,6 +16,7 @@ mod ffd_ui;
 mod files_ui;
 mod fold_ui;
 mod gpu_viewport_ui;
+mod groups_ui;
 mod kelvinlet_ui;
 mod overlays_ui;
 mod recovery_window;

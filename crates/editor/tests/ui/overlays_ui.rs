@@ -6,7 +6,7 @@
 use crate::common;
 
 use common::{
-    add_from_menu, click_at, click_with, default_harness, harness, scene, snapshot,
+    add_from_menu, click_at, click_with, default_harness, drag_row, harness, scene, snapshot,
     snapshot_harness, snapshot_harness_of,
 };
 use eframe::egui::{self, Key, Modifiers, PointerButton, Pos2, accesskit::Role};
@@ -129,33 +129,6 @@ fn shift_right_click_places_the_cursor_on_the_surface_and_add_puts_a_sphere_ther
         "the sphere is at the cursor: {} vs {cursor}",
         added.transform.translation
     );
-}
-
-/// Drags the outliner row named `from` by its name and drops it at `to`.
-fn drag_row(h: &mut Harness<'_, SinewApp>, from: &str, to: Pos2) {
-    let start = h.get_by_role_and_label(Role::Button, from).rect().center();
-    h.event(egui::Event::PointerMoved(start));
-    h.run();
-    h.event(egui::Event::PointerButton {
-        pos: start,
-        button: PointerButton::Primary,
-        pressed: true,
-        modifiers: Modifiers::NONE,
-    });
-    h.run();
-    for k in 1..=8 {
-        h.event(egui::Event::PointerMoved(
-            start + (to - start) * (k as f32 / 8.0),
-        ));
-        h.run();
-    }
-    h.event(egui::Event::PointerButton {
-        pos: to,
-        button: PointerButton::Primary,
-        pressed: false,
-        modifiers: Modifiers::NONE,
-    });
-    h.run();
 }
 
 /// The brushes of the creature's claws group.

@@ -278,6 +278,33 @@ pub fn world_pose(parent: Option<ParentFrame>, t: &Transform) -> (Vec3, Mat3) {
     }
 }
 
+/// Where a brush with transform `t` in `parent` sits in the world, as the frame of the brushes
+/// inside it.
+pub fn placement(parent: Option<ParentFrame>, t: &Transform) -> ParentFrame {
+    match parent {
+        None => ParentFrame::of(t),
+        Some(p) => p.child(t),
+    }
+}
+
+/// The transform that puts a brush at `world` (its placement in the world) inside `parent`:
+/// the inverse of [`placement`], to the Euler angles' `DEGREE_STEP`.
+pub fn transform_in(parent: Option<ParentFrame>, world: ParentFrame) -> Transform {
+    let (translation, rotation, scale) = match parent {
+        None => (world.translation, world.rotation, world.scale),
+        Some(p) => (
+            p.vector_from_world(world.translation - p.translation),
+            p.rotation.transpose() * world.rotation,
+            world.scale / p.scale,
+        ),
+    };
+    Transform {
+        translation,
+        rotation: degrees_from_rotation(rotation),
+        scale,
+    }
+}
+
 /// `t` moved by the world vector `delta`.
 pub fn moved(parent: Option<ParentFrame>, t: &Transform, delta: Vec3) -> Transform {
     let local = parent.map_or(delta, |p| p.vector_from_world(delta));
@@ -412,6 +439,14 @@ mod tests {
             "two quarter turns about y: {}",
             r * Vec3::X
         );
+        // Placing the child in the world and back into the group gives it again.
+        let world = placement(parent, &turned);
+        let back = transform_in(parent, world);
+        assert!(close(back.translation, turned.translation));
+        assert!(close(back.rotation, turned.rotation), "{}", back.rotation);
+        assert!((back.scale - turned.scale).abs() < 1e-6);
+        let top = transform_in(None, world);
+        assert!(close(top.translation, o) && (top.scale - 2.0).abs() < 1e-6);
         // Top level: the exact sum.
         let t = Transform::default();
         assert_eq!(moved(None, &t, Vec3::X * 0.5).translation, Vec3::X * 0.5);

@@ -20,6 +20,7 @@ pub use gizmo::ARROW_POINTS;
 pub(crate) use gizmo::{Gizmo, Handle};
 pub(crate) use modal::{Outcome, Typing};
 pub use session::{Constraint, Kind, MOVE_STEP, Pivot, ROTATE_STEP, SCALE_STEP};
+pub(crate) use session::{frame_inside, parent_frame};
 
 use super::brush_path::BrushPath;
 use super::editor_state::EditorState;

@@ -85,9 +85,13 @@ fn about(constraint: Option<Constraint>, view: &View) -> About {
 }
 
 /// The parent frame of the brush at `path`: `None` for a top-level brush.
-fn parent_frame(scene: &Scene, path: &BrushPath) -> Option<ParentFrame> {
-    let (_, parents) = path.indices().split_last()?;
-    let (first, rest) = parents.split_first()?;
+pub(crate) fn parent_frame(scene: &Scene, path: &BrushPath) -> Option<ParentFrame> {
+    frame_inside(scene, &path.parent()?)
+}
+
+/// The frame of the brushes inside the group at `group`; `None` when there is no group there.
+pub(crate) fn frame_inside(scene: &Scene, group: &BrushPath) -> Option<ParentFrame> {
+    let (first, rest) = group.indices().split_first()?;
     let mut b = scene.brushes.get(*first)?;
     let mut frame = ParentFrame::of(&b.transform);
     for &i in rest {
@@ -97,7 +101,7 @@ fn parent_frame(scene: &Scene, path: &BrushPath) -> Option<ParentFrame> {
         b = brushes.get(i)?;
         frame = frame.child(&b.transform);
     }
-    Some(frame)
+    matches!(b.shape, Shape::Group { .. }).then_some(frame)
 }
 
 /// One brush a session moves, as it was when the session began.

@@ -63,6 +63,33 @@ pub fn click_with(
     h.run();
 }
 
+/// Drags the outliner row named `from` by its name and drops it at `to`.
+pub fn drag_row(h: &mut Harness<'_, SinewApp>, from: &str, to: Pos2) {
+    let start = h.get_by_role_and_label(Role::Button, from).rect().center();
+    h.event(egui::Event::PointerMoved(start));
+    h.run();
+    h.event(egui::Event::PointerButton {
+        pos: start,
+        button: PointerButton::Primary,
+        pressed: true,
+        modifiers: Modifiers::NONE,
+    });
+    h.run();
+    for k in 1..=8 {
+        h.event(egui::Event::PointerMoved(
+            start + (to - start) * (k as f32 / 8.0),
+        ));
+        h.run();
+    }
+    h.event(egui::Event::PointerButton {
+        pos: to,
+        button: PointerButton::Primary,
+        pressed: false,
+        modifiers: Modifiers::NONE,
+    });
+    h.run();
+}
+
 /// Shift+clicks the outliner row `name`: adds it to the selection as the active brush.
 pub fn shift_click_row(h: &mut Harness<'_, SinewApp>, name: &str) {
     let at = h.get_by_role_and_label(Role::Button, name).rect().center();
