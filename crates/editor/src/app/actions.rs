@@ -8,15 +8,14 @@ use super::editor_state::EditorState;
 use super::files::Purpose;
 use super::orbit::AxisView;
 use super::outliner;
+use super::overlays::world_bounds;
 use super::project::Project;
 use super::transform::frame_inside;
 use super::transform::math::{ParentFrame, transform_in};
 use eframe::egui;
 use sinew_core::bounds::Aabb;
 use sinew_core::brush::{Brush, Shape, Transform};
-use sinew_core::ir::compile_brushes;
 use sinew_core::scene::Scene;
-use sinew_core::validate::FieldPath;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
@@ -193,16 +192,13 @@ impl SinewApp {
     }
 }
 
-/// The box holding every selected brush, each framed through its top-level ancestor (whose
-/// transform places the whole group); unbounded brushes (planes) are left out. Framing and new
-/// deformers fit it.
+/// The box holding every selected brush, each by its own world box (a brush inside a group
+/// placed by the groups above it, as the bounds overlay draws it); unbounded brushes (planes)
+/// are left out. Framing and new deformers fit it.
 pub(super) fn selection_bounds(scene: &Scene, state: &EditorState) -> Option<Aabb> {
-    let tops: BTreeSet<usize> = state.selected().map(|p| p.indices()[0]).collect();
-    tops.iter()
-        .filter_map(|&i| scene.brushes.get(i))
-        .filter_map(|b| compile_brushes(std::slice::from_ref(b), &FieldPath::root()).ok())
-        .map(|p| p.bounds)
-        .filter(|b| b.is_finite() && !b.is_empty())
+    state
+        .selected()
+        .filter_map(|p| world_bounds(scene, p))
         .reduce(|a, b| a.union(&b))
 }
 

@@ -1,11 +1,11 @@
 //! Brushes inside groups through the real UI with egui_kittest: Add puts the new brush into the
-//! selected group at the 3D cursor, and a brush dragged into a group keeps its place in the
-//! world.
+//! selected group at the 3D cursor, a brush dragged into a group keeps its place in the world,
+//! and Frame selected frames a grouped brush by its own box.
 
 use crate::common;
 
 use common::{add_from_menu, click_at, drag_row, harness, scene};
-use eframe::egui::{Pos2, accesskit::Role};
+use eframe::egui::{Key, Pos2, accesskit::Role};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::{Mat3, Vec3};
@@ -149,4 +149,25 @@ fn a_brush_dragged_into_a_group_keeps_its_place_in_the_world() {
     );
     assert!(close(back.transform.rotation, Vec3::ZERO));
     assert!((back.transform.scale - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn frame_selected_frames_a_grouped_brush_by_its_own_box() {
+    let mut h = harness(Project::new(grouped_scene()));
+    open_group(&mut h, "frame");
+    h.get_by_role_and_label(Role::Button, "inner").click();
+    h.run();
+    h.key_press(Key::F);
+    h.run();
+    let inner = h.state().state().camera;
+    // The inner sphere's box is centred on its origin in the world; the group's would be
+    // centred halfway to "centre", at (0, 2, −0.5).
+    let target = frame_point(Vec3::new(0.5, 0.0, 0.0));
+    assert!((inner.target - target).length() < 1e-4, "{}", inner.target);
+    h.get_by_role_and_label(Role::Button, "frame").click();
+    h.run();
+    h.key_press(Key::F);
+    h.run();
+    let group = h.state().state().camera;
+    assert!(group.distance > inner.distance, "the group's box is larger");
 }

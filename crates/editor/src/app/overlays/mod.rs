@@ -18,6 +18,7 @@ mod termination;
 pub mod weights;
 
 pub use bounds::BoundsCache;
+pub(crate) use bounds::world_bounds;
 pub use cursor::place_cursor;
 pub use hull::{HullWire, WireCache};
 pub use projection::Projection;
