@@ -12,6 +12,7 @@ mod base64;
 mod checks;
 mod clips;
 mod export;
+mod fit;
 mod glb;
 mod import;
 mod merge;
@@ -27,6 +28,7 @@ mod tests;
 pub use export::{
     ExportError, ExportOptions, Exported, MAX_EXPORT_VERTICES, export_scene, save_glb,
 };
+pub use fit::SkeletonFit;
 pub use import::{
     ImportError, ImportOptions, ImportReport, ImportedSkin, import_into_scene, import_skin,
 };
