@@ -120,13 +120,15 @@ impl SinewApp {
             Action::SaveAsPath(path) => self.save_or_notice(path),
             Action::Export(kind) => self.runtime.export.open(kind),
             Action::Undo => {
+                let before = scene.clone();
                 if self.history.undo(scene) {
-                    state.forget_missing(scene);
+                    state.follow_brushes(&before, scene);
                 }
             }
             Action::Redo => {
+                let before = scene.clone();
                 if self.history.redo(scene) {
-                    state.forget_missing(scene);
+                    state.follow_brushes(&before, scene);
                 }
             }
             Action::Add(shape) => add_brush(scene, state, shape),

@@ -2,14 +2,15 @@
 //! never written to the scene file; the panel toggles and recent files persist through eframe's
 //! storage between runs.
 
-use super::brush_path::{BrushPath, brush, visible_scene};
+use super::brush_path::{BrushPath, all_paths, brush, visible_scene};
 use super::orbit::OrbitCamera;
 use super::overlays::Overlays;
 use serde::{Deserialize, Serialize};
+use sinew_core::brush::BrushId;
 use sinew_core::id::DeformerId;
 use sinew_core::scene::Scene;
 use sinew_core::validate::ValidationError;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
 /// Most recent files remembered.
@@ -152,18 +153,21 @@ impl EditorState {
         self.selection.iter().chain(&self.also_selected)
     }
 
-    /// Drops a selection and hidden marks that no longer name a brush of `scene` (after undo or
-    /// redo changed the tree).
-    pub fn forget_missing(&mut self, scene: &Scene) {
-        if self
-            .selection
-            .as_ref()
-            .is_some_and(|p| brush(scene, p).is_none())
-        {
-            self.select(None);
-        }
-        self.also_selected.retain(|p| brush(scene, p).is_some());
-        self.hidden.retain(|p| brush(scene, p).is_some());
+    /// Moves the selection and hidden marks from `before` to `after` (undo or redo changed the
+    /// tree) by brush identity: each mark follows its brush to where `after` has it, and marks
+    /// of brushes `after` lacks are dropped. When the active brush is gone, the most recently
+    /// listed other selected brush becomes active.
+    pub fn follow_brushes(&mut self, before: &Scene, after: &Scene) {
+        let now: BTreeMap<BrushId, BrushPath> = all_paths(after)
+            .into_iter()
+            .filter_map(|p| Some((brush(after, &p)?.id, p)))
+            .collect();
+        let follow = |p: &BrushPath| brush(before, p).and_then(|b| now.get(&b.id)).cloned();
+        self.hidden = self.hidden.iter().filter_map(follow).collect();
+        self.also_selected = self.also_selected.iter().filter_map(follow).collect();
+        let active = self.selection.as_ref().and_then(follow);
+        let active = active.or_else(|| self.also_selected.pop_last());
+        self.set_active(active);
     }
 
     /// The scene the viewport draws: hidden brushes and hidden deformers left out, the
@@ -249,6 +253,26 @@ mod tests {
         assert_eq!(state.selection, Some(BrushPath::top(4)));
         state.after_insert(&BrushPath::top(2));
         assert_eq!(state.hidden, [BrushPath::top(1), BrushPath::top(5)].into());
+        assert_eq!(state.selection, Some(BrushPath::top(5)));
+    }
+
+    #[test]
+    fn marks_follow_their_brushes_through_a_change_of_the_tree() {
+        let before = Scene::default_scene();
+        let mut after = before.clone();
+        after.brushes.remove(1);
+        let mut state = EditorState::for_scene(&before, Persisted::default());
+        state.hidden = [BrushPath::top(1), BrushPath::top(3)].into();
+        state.select(Some(BrushPath::top(1)));
+        state.toggle_selected(BrushPath::top(5));
+        // The active brush (5) follows to 4; brush 1 is gone, so its marks go.
+        state.follow_brushes(&before, &after);
+        assert_eq!(state.hidden, [BrushPath::top(2)].into());
+        assert_eq!(state.selection, Some(BrushPath::top(4)));
+        assert!(state.also_selected.is_empty());
+        // Back again: each mark returns to its brush.
+        state.follow_brushes(&after, &before);
+        assert_eq!(state.hidden, [BrushPath::top(3)].into());
         assert_eq!(state.selection, Some(BrushPath::top(5)));
     }
 

@@ -1,11 +1,12 @@
 //! Brushes inside groups through the real UI with egui_kittest: Add puts the new brush into the
 //! selected group at the 3D cursor, a brush dragged into a group keeps its place in the world,
-//! and Frame selected frames a grouped brush by its own box.
+//! Frame selected frames a grouped brush by its own box, and undo keeps the selection and the
+//! hidden marks on their brushes when it changes the tree.
 
 use crate::common;
 
-use common::{add_from_menu, click_at, drag_row, harness, scene};
-use eframe::egui::{Key, Pos2, accesskit::Role};
+use common::{add_from_menu, click_at, default_harness, drag_row, harness, scene};
+use eframe::egui::{Key, Modifiers, Pos2, accesskit::Role};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::{Mat3, Vec3};
@@ -170,4 +171,51 @@ fn frame_selected_frames_a_grouped_brush_by_its_own_box() {
     h.run();
     let group = h.state().state().camera;
     assert!(group.distance > inner.distance, "the group's box is larger");
+}
+
+#[test]
+fn undo_of_a_delete_keeps_the_selection_and_hidden_marks_on_their_brushes() {
+    let mut h = default_harness();
+    let start = scene(&h);
+    let index = |s: &Scene, name: &str| s.brushes.iter().position(|b| b.name == name).unwrap();
+    h.get_by_role_and_label(Role::Button, "belly").click();
+    h.run();
+    h.key_press(Key::Delete);
+    h.run();
+    // After the delete: hide the head, select the tail tip.
+    h.get_by_label("head visible").click();
+    h.run();
+    h.get_by_role_and_label(Role::Button, "tail tip").click();
+    h.run();
+    let deleted = scene(&h);
+    let marks = |h: &Harness<'_, SinewApp>| {
+        let s = h.state().state();
+        (s.hidden.clone(), s.selection.clone())
+    };
+    let at = |s: &Scene, name: &str| BrushPath::top(index(s, name));
+    assert_eq!(
+        marks(&h),
+        (
+            [at(&deleted, "head")].into(),
+            Some(at(&deleted, "tail tip"))
+        )
+    );
+
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(scene(&h), start, "the belly is back");
+    assert_eq!(
+        marks(&h),
+        ([at(&start, "head")].into(), Some(at(&start, "tail tip"))),
+        "the marks follow their brushes, one row down"
+    );
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    h.run();
+    assert_eq!(
+        marks(&h),
+        (
+            [at(&deleted, "head")].into(),
+            Some(at(&deleted, "tail tip"))
+        )
+    );
 }
