@@ -158,8 +158,32 @@ pub fn outliner_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut EditorState
             for (i, brush) in snapshot.iter().enumerate() {
                 brush_row_ui(ui, scene, state, brush, &BrushPath::top(i), &mut actions);
             }
+            deformed_space_ui(ui, &scene.deformed_brushes);
         });
     actions
+}
+
+/// The scene's deformed-space brushes (`deformed_brushes`, joined after the deformers act),
+/// listed read-only below the tree: each one's op and name, a group with its brush count.
+fn deformed_space_ui(ui: &mut egui::Ui, brushes: &[Brush]) {
+    if brushes.is_empty() {
+        return;
+    }
+    ui.separator();
+    ui.strong(format!("Deformed space ({})", brushes.len()))
+        .on_hover_text(
+            "Brushes joined after the deformers act, in the deformed world; listed here \
+             read-only (edit them in the scene file)",
+        );
+    for brush in brushes {
+        ui.horizontal(|ui| {
+            ui.weak(op_symbol(brush.op));
+            ui.label(display_name(brush));
+            if let Shape::Group { brushes } = &brush.shape {
+                ui.weak(format!("group of {}", brushes.len()));
+            }
+        });
+    }
 }
 
 /// One brush's row, and for a group its children below a disclosure triangle.

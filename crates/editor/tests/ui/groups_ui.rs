@@ -1,7 +1,8 @@
 //! Brushes inside groups through the real UI with egui_kittest: Add puts the new brush into the
 //! selected group at the 3D cursor, a brush dragged into a group keeps its place in the world,
-//! Frame selected frames a grouped brush by its own box, and undo keeps the selection and the
-//! hidden marks on their brushes when it changes the tree.
+//! Frame selected frames a grouped brush by its own box, undo keeps the selection and the hidden
+//! marks on their brushes when it changes the tree, and the outliner lists the deformed-space
+//! brushes.
 
 use crate::common;
 
@@ -217,5 +218,21 @@ fn undo_of_a_delete_keeps_the_selection_and_hidden_marks_on_their_brushes() {
             [at(&deleted, "head")].into(),
             Some(at(&deleted, "tail tip"))
         )
+    );
+}
+
+#[test]
+fn the_outliner_lists_the_deformed_space_brushes_read_only() {
+    let mut scene = grouped_scene();
+    let mut dent = Brush::new(Shape::Sphere { radius: 0.1 }).at(Vec3::X);
+    dent.name = "dent".to_owned();
+    dent.op = sinew_core::brush::CsgOp::Subtract;
+    scene.deformed_brushes = vec![dent];
+    let h = harness(Project::new(scene));
+    h.get_by_label("Deformed space (1)");
+    h.get_by_label("dent");
+    assert!(
+        h.query_by_role_and_label(Role::Button, "dent").is_none(),
+        "listed, not a selectable row"
     );
 }
