@@ -88,7 +88,8 @@ pub struct RenderArgs {
           value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_HULL_RESOLUTION)))]
     mesh_res: u32,
     /// Grid cells along the longest axis of the hull the curved methods start from, 4 to 256
-    /// (default: the scene's render.hull_resolution, else 32).
+    /// (default: the scene's render.hull_resolution, else chosen from the shape's deformation,
+    /// 32 to 128: see docs/hull.md).
     #[arg(long, value_parser = clap::value_parser!(u32).range(
         i64::from(*HULL_RESOLUTION_RANGE.start())..=i64::from(*HULL_RESOLUTION_RANGE.end())))]
     hull_res: Option<u32>,
@@ -213,7 +214,7 @@ pub(crate) fn weights(scene: &Scene, file: &str) -> Result<Vec<SharedWeights>> {
         }
         bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
     })
-    .with_context(|| format!("{file}: could not compute the skinning weights"))?;
+    .with_context(|| file.to_string())?;
     bar.finish_and_clear();
     Ok(weights)
 }

@@ -207,3 +207,73 @@ fn a_lost_gpu_device_falls_back_to_the_cpu_with_a_message() {
     );
     assert!(png.exists());
 }
+
+/// A GPU render on a machine without a display session (no `XDG_RUNTIME_DIR`, as in CI) prints
+/// no warning from Mesa's display probe, only sinew's own lines.
+#[test]
+fn a_headless_gpu_render_prints_no_display_warning() {
+    let dir = temp("headless");
+    let png = dir.join("x.png");
+    let out = sinew()
+        .args([
+            "render",
+            "--backend",
+            "gpu",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--out",
+        ])
+        .arg(&png)
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+    assert!(png.exists());
+}
+
+/// A skin whose weight solve would pass the weight budget (the walking creature's 24 joints on
+/// a 128-cell grid) is refused, with the skin and the setting to lower named once.
+#[test]
+fn a_weight_solve_over_its_budget_is_refused_naming_the_resolution() {
+    let dir = temp("weight-budget");
+    let asset =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/creature.ron");
+    let text = std::fs::read_to_string(asset).unwrap();
+    assert!(text.contains("WeightSettings(resolution: 40)"));
+    let scene = dir.join("fine-weights.ron");
+    std::fs::write(
+        &scene,
+        text.replace(
+            "WeightSettings(resolution: 40)",
+            "WeightSettings(resolution: 128)",
+        ),
+    )
+    .unwrap();
+    let out = sinew()
+        .args([
+            "render", "--width", "16", "--height", "16", "--clip", "walk", "--time",
+        ])
+        .args(["0.3", "--out"])
+        .arg(dir.join("x.png"))
+        .arg(&scene)
+        .env("SINEW_CACHE_DIR", dir.join("cache"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    for part in [
+        "fine-weights.ron",
+        "deformers[",
+        "24 joints",
+        "weight budget",
+        "weights.resolution (now 128)",
+    ] {
+        assert!(err.contains(part), "{part:?} missing: {err}");
+    }
+    assert_eq!(err.matches("weight budget").count(), 1, "said once: {err}");
+}

@@ -2,15 +2,14 @@
 //! `sinew_core::rig`, through the default on-disk cache.
 
 use crate::assets;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use sinew_core::deform::SharedWeights;
 use sinew_core::rig::{default_cache_dir, scene_weights};
 use sinew_core::scene::Scene;
 
 /// The weight fields `scene` needs, one per skin (none without skins).
 pub fn weights_for_scene(scene: &Scene) -> Result<Vec<SharedWeights>> {
-    scene_weights(scene, default_cache_dir().as_deref(), &mut |_| {})
-        .context("could not compute the skinning weights")
+    scene_weights(scene, default_cache_dir().as_deref(), &mut |_| {}).map_err(anyhow::Error::from)
 }
 
 /// The skin weight fields an asset scene needs, by its name (`arm-skin`, `creature`, …): bounded

@@ -60,11 +60,13 @@ pub fn point_cost(program: &Program) -> u64 {
         .max(1)
 }
 
-/// `n` for an error message: as is below ten thousand, else in millions (`16.7 M`) or, from a
-/// billion, in billions (`11.2 G`).
-pub(super) fn count(n: u64) -> String {
+/// `n` for an error message: as is below ten thousand, else in thousands (`40.8 k`), from a
+/// million in millions (`16.7 M`) or, from a billion, in billions (`11.2 G`).
+pub(crate) fn count(n: u64) -> String {
     if n < 10_000 {
         n.to_string()
+    } else if n < 1_000_000 {
+        format!("{:.1} k", n as f64 / 1e3)
     } else if n < 1_000_000_000 {
         format!("{:.1} M", n as f64 / 1e6)
     } else {
@@ -170,6 +172,7 @@ mod tests {
     #[test]
     fn counts_read_in_millions() {
         assert_eq!(count(41), "41");
+        assert_eq!(count(40_769), "40.8 k");
         assert_eq!(count(16_777_216), "16.8 M");
         assert_eq!(count(3_000_000_000), "3.0 G");
         assert_eq!(count(11_236_000_000), "11.2 G");

@@ -8,7 +8,8 @@ use glam::{DQuat, DVec3, Vec3};
 
 use crate::deform::{GridWeights, GridWeightsError, MAX_NODE_INFLUENCES, Skin};
 use crate::eval::distances_batch;
-use crate::hull::Cancelled;
+use crate::hull::budget_count as count;
+use crate::hull::{Cancelled, MAX_BUILD_WORK, point_cost};
 use crate::ir::Program;
 use crate::validate::{FieldPath, Validate, ValidationError};
 
@@ -24,6 +25,8 @@ pub struct BbwSettings {
     pub leaf_length: f32,
     /// Enforce `0 ≤ w ≤ 1`. Off gives plain (unbounded) biharmonic weights, for comparison.
     pub enforce_bounds: bool,
+    /// Most solve work, in [`factorization_work`]'s units ([`MAX_SOLVE_WORK`] by default).
+    pub max_solve_work: u64,
 }
 
 impl Default for BbwSettings {
@@ -33,6 +36,7 @@ impl Default for BbwSettings {
             max_iterations: 64,
             leaf_length: 0.5,
             enforce_bounds: true,
+            max_solve_work: MAX_SOLVE_WORK,
         }
     }
 }
@@ -90,6 +94,109 @@ pub enum BbwError {
     /// The caller cancelled the computation ([`solve_bbw_cancellable`]).
     #[error("the weight computation was cancelled")]
     Cancelled,
+    /// Sampling the weight grid would take more than [`MAX_BUILD_WORK`] point evaluations ×
+    /// instructions (checked before the grid is allocated).
+    #[error(
+        "the weight grid's {} points × {cost} instructions a point is {} evaluations, more than \
+         the build budget of {} (about 6 s); lower the skin's weights.resolution (now \
+         {resolution}) or use fewer brushes",
+        count(*.points), count(.points.saturating_mul(*.cost)), count(MAX_BUILD_WORK)
+    )]
+    GridTooLarge {
+        /// Grid nodes the computation would sample.
+        points: u64,
+        /// Cost of one point ([`point_cost`]).
+        cost: u64,
+        /// The grid resolution asked for.
+        resolution: u32,
+    },
+    /// Solving would take more than [`BbwSettings::max_solve_work`] (checked before the first
+    /// solve, from the active nodes and joints, and before every factorization, from the work
+    /// done).
+    #[error(
+        "solving the weights of {joints} joints over {} grid nodes needs more than {} units \
+         of work, more than the weight budget of {} (about 10 s); lower the skin's \
+         weights.resolution (now {resolution}) or use fewer joints",
+        count(*.active_nodes as u64), count(*.work), count(*.limit)
+    )]
+    SolveTooLarge {
+        /// Joints of the skin.
+        joints: usize,
+        /// Active grid nodes.
+        active_nodes: usize,
+        /// The work estimated or reached ([`factorization_work`]'s units).
+        work: u64,
+        /// The budget it passed ([`BbwSettings::max_solve_work`]).
+        limit: u64,
+        /// The grid resolution asked for.
+        resolution: u32,
+    },
+}
+
+/// Most work one weight computation's solves may do, in the units of [`factorization_work`]
+/// summed over its sparse Cholesky factorizations (one per active-set iteration of each bone).
+/// Measured here (2 shared cores, loaded) at about 6·10⁻¹⁰ s a unit, so this is about 10 s:
+/// see `docs/limits.md`.
+pub const MAX_SOLVE_WORK: u64 = 16_000_000_000;
+
+/// Work of one sparse Cholesky factorization of `unknowns` nodes: `unknowns²`, as nested
+/// dissection of a 3D grid costs. The time per unit held at 6.0 to 6.3·10⁻¹⁰ s for the arm
+/// from 19 000 to 41 000 active nodes (`docs/limits.md`); smaller systems take less time per
+/// unit, so the budget errs on the side of refusing.
+pub fn factorization_work(unknowns: usize) -> u64 {
+    (unknowns as u64).saturating_mul(unknowns as u64)
+}
+
+/// Tracks the solve work of one weight computation against its budget.
+struct SolveMeter {
+    joints: usize,
+    active_nodes: usize,
+    resolution: u32,
+    limit: u64,
+    work: u64,
+}
+
+impl SolveMeter {
+    /// A meter for `joints` joints over `active_nodes` nodes; refuses at once when one
+    /// factorization of every bone's system (the least the solve can do) is over `limit`.
+    fn new(
+        joints: usize,
+        active_nodes: usize,
+        resolution: u32,
+        limit: u64,
+    ) -> Result<Self, BbwError> {
+        let meter = Self {
+            joints,
+            active_nodes,
+            resolution,
+            limit,
+            work: 0,
+        };
+        let bones = if joints > 1 { joints as u64 } else { 0 };
+        meter.check(bones.saturating_mul(factorization_work(active_nodes)))?;
+        Ok(meter)
+    }
+
+    /// Counts a factorization of `unknowns`, refusing it when it would pass the budget.
+    fn factorization(&mut self, unknowns: usize) -> Result<(), BbwError> {
+        let work = self.work.saturating_add(factorization_work(unknowns));
+        self.check(work)?;
+        self.work = work;
+        Ok(())
+    }
+
+    fn check(&self, work: u64) -> Result<(), BbwError> {
+        if work > self.limit {
+            return Err(BbwError::SolveTooLarge {
+                joints: self.joints,
+                active_nodes: self.active_nodes,
+                work,
+                limit: self.limit,
+                resolution: self.resolution,
+            });
+        }
+        Ok(())
+    }
 }
 
 /// Figures of one weight computation.
@@ -112,6 +219,8 @@ pub struct BbwReport {
     pub pruned_nodes: usize,
     /// The largest weight sum an active node lost to that pruning (before renormalising).
     pub max_pruned_weight: f32,
+    /// The solves' work in [`factorization_work`]'s units, summed over every factorization.
+    pub solve_work: u64,
 }
 
 /// Weights with the figures and node data of their computation.
@@ -241,6 +350,7 @@ pub fn solve_bbw_cancellable(
         return Err(BbwError::Cancelled);
     }
     let m = grid.active.len();
+    let mut meter = SolveMeter::new(joints, m, settings.resolution, settings.max_solve_work)?;
     let bones = bone_segments(skin, settings.leaf_length);
     let handle = assign_handles(&grid, &bones);
     let mut handle_nodes = vec![0usize; joints];
@@ -270,7 +380,7 @@ pub fn solve_bbw_cancellable(
                 progress(done(j as f32 + (its as f32 / max_iterations).min(1.0)));
                 !cancelled()
             };
-            let (w, its, ok) = solve_bone(&q, &handle, j as u32, settings, &mut step)?;
+            let (w, its, ok) = solve_bone(&q, &handle, j as u32, settings, &mut meter, &mut step)?;
             for (a, v) in w.into_iter().enumerate() {
                 values[a * joints + j] = v;
             }
@@ -307,6 +417,7 @@ pub fn solve_bbw_cancellable(
             converged,
             pruned_nodes,
             max_pruned_weight,
+            solve_work: meter.work,
         },
         grid,
         values,
@@ -338,6 +449,14 @@ fn build_grid(program: &Program, settings: &BbwSettings) -> Result<Grid, BbwErro
     let min = bounds.min - Vec3::splat(2.0 * cell);
     let n = [0, 1, 2].map(|a| ((size[a] / cell).ceil() as usize + 5).max(2));
     let total = n[0] * n[1] * n[2];
+    let cost = point_cost(program);
+    if (total as u64).saturating_mul(cost) > MAX_BUILD_WORK {
+        return Err(BbwError::GridTooLarge {
+            points: total as u64,
+            cost,
+            resolution: settings.resolution,
+        });
+    }
     let mut grid = Grid {
         min,
         cell,
@@ -532,11 +651,12 @@ enum State {
 /// One bone's weights on the active nodes, the iterations used and whether they converged.
 /// `step` is called with the iterations done before each iteration; when it returns false the
 /// solve stops with [`BbwError::Cancelled`].
-pub(crate) fn solve_bone(
+fn solve_bone(
     q: &Sparse,
     handle: &[Option<u32>],
     joint: u32,
     settings: &BbwSettings,
+    meter: &mut SolveMeter,
     step: &mut dyn FnMut(u32) -> bool,
 ) -> Result<(Vec<f64>, u32, bool), BbwError> {
     let failed = |e: &dyn std::fmt::Debug| BbwError::Solver {
@@ -588,6 +708,7 @@ pub(crate) fn solve_bone(
                 rhs[(r, 0)] = b;
             }
             let n = unknowns.len();
+            meter.factorization(n)?;
             let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
                 .map_err(|e| failed(&e))?;
             let llt = matrix.sp_cholesky(Side::Lower).map_err(|e| failed(&e))?;

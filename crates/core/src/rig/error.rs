@@ -36,11 +36,12 @@ pub enum RigError {
     #[error(transparent)]
     Compile(#[from] CompileError),
     /// The weights of one skin could not be computed.
-    #[error("could not compute the skinning weights of deformers[{index}]: {source}")]
+    #[error("could not compute the skinning weights of deformers[{index}]: {error}")]
     Weights {
         /// Index of the skin in the deformer list.
         index: usize,
-        /// What the solver said.
-        source: BbwError,
+        /// What the solver said (part of this error's message, not a separate source, so a
+        /// printed error chain says it once).
+        error: BbwError,
     },
 }

@@ -135,7 +135,7 @@ fn compute(
 ) -> Result<SkinWeights, RigError> {
     let (key, path) = key_and_path(program, skin, cache_dir);
     let weights = solve_bbw_cancellable(program, skin, &skin.weights.bbw(), progress, cancelled)
-        .map_err(|source| RigError::Weights { index, source })?
+        .map_err(|error| RigError::Weights { index, error })?
         .weights;
     if let Some(p) = &path {
         let _ = write(p, key, &weights);

@@ -244,3 +244,74 @@ fn a_cancel_stops_the_solve_within_an_iteration() {
     let err = solve_bbw_cancellable(&program, &skin, &settings(true), &mut |_| {}, &|| true);
     assert_eq!(err.unwrap_err(), BbwError::Cancelled);
 }
+
+/// The solve budget is a meter on the real factorizations: with a budget just under what the
+/// arm's solve did, the same solve is refused partway, naming the resolution to lower; with the
+/// exact work it passes, and the report counts that work.
+#[test]
+fn a_solve_over_its_work_budget_is_refused_naming_the_resolution() {
+    let (program, skin) = arm();
+    let done = solve_bbw(&program, &skin, &settings(true), &mut |_| {}).unwrap();
+    let work = done.report.solve_work;
+    let first = factorization_work(done.report.active_nodes);
+    assert!(
+        work > 3 * first,
+        "several factorizations: {work} vs {first}"
+    );
+    let exact = BbwSettings {
+        max_solve_work: work,
+        ..settings(true)
+    };
+    solve_bbw(&program, &skin, &exact, &mut |_| {}).expect("the exact work fits");
+    let short = BbwSettings {
+        max_solve_work: work - 1,
+        ..settings(true)
+    };
+    let err = solve_bbw(&program, &skin, &short, &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(err, BbwError::SolveTooLarge { joints: 3, limit, .. } if limit == work - 1),
+        "{err}"
+    );
+    let message = err.to_string();
+    assert!(
+        message.contains("weights.resolution (now 22)") && message.contains("fewer joints"),
+        "{message}"
+    );
+    // Under one factorization a bone, it is refused before any solve.
+    let tiny = BbwSettings {
+        max_solve_work: first,
+        ..settings(true)
+    };
+    let mut calls = 0;
+    let err = solve_bbw(&program, &skin, &tiny, &mut |_| calls += 1).unwrap_err();
+    assert!(matches!(err, BbwError::SolveTooLarge { .. }), "{err}");
+    assert_eq!(
+        calls, 1,
+        "refused after the grid, before the first bone's solve"
+    );
+}
+
+/// The largest weight grid of a shape of 300 brushes samples past the build budget, and is
+/// refused (before the grid is allocated), naming the resolution.
+#[test]
+fn a_weight_grid_over_the_sampling_budget_is_refused_before_sampling() {
+    let brushes: Vec<Brush> = (0..300)
+        .map(|i| {
+            let mut b = Brush::new(Shape::Sphere { radius: 0.5 });
+            b.transform.translation = Vec3::splat(i as f32 * 0.01);
+            b
+        })
+        .collect();
+    let program = compile_brushes(&brushes, &FieldPath::root()).unwrap();
+    let skin = chain(&[Vec3::ZERO, Vec3::new(1.0, 1.0, 1.0)]);
+    let settings = BbwSettings {
+        resolution: crate::rig::MAX_WEIGHT_RESOLUTION,
+        ..BbwSettings::default()
+    };
+    let err = solve_bbw(&program, &skin, &settings, &mut |_| {}).unwrap_err();
+    assert!(matches!(err, BbwError::GridTooLarge { .. }), "{err}");
+    assert!(
+        err.to_string().contains("weights.resolution (now 128)"),
+        "{err}"
+    );
+}

@@ -161,7 +161,7 @@ impl Weights {
             self.stop_confirmed = matches!(
                 answer,
                 Err(RigError::Weights {
-                    source: BbwError::Cancelled,
+                    error: BbwError::Cancelled,
                     ..
                 })
             );
@@ -183,7 +183,7 @@ impl Weights {
                 self.error = None;
             }
             Err(RigError::Weights {
-                source: BbwError::Cancelled,
+                error: BbwError::Cancelled,
                 ..
             }) => self.cancelled = true,
             Err(e) => self.error = Some(explain(&e, &job.scene_then)),
@@ -274,7 +274,11 @@ impl Weights {
 /// What went wrong computing the weights of a skin of `scene`, said once, with what to do
 /// about it.
 pub fn explain(error: &RigError, scene: &Scene) -> String {
-    let RigError::Weights { source, index } = error else {
+    let RigError::Weights {
+        error: source,
+        index,
+    } = error
+    else {
         return error.to_string();
     };
     let resolution = match scene.deformers.get(*index) {
