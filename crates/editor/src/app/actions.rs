@@ -36,6 +36,8 @@ pub enum Action {
     SaveAsPath(PathBuf),
     /// Show the Export dialog for a render, frames, or a mesh.
     Export(super::export_render::ExportKind),
+    /// File → Import glTF skeleton…: pick a file, then fit it in its window.
+    ImportSkeleton,
     /// Undo the last change.
     Undo,
     /// Redo the last undone change.
@@ -119,6 +121,10 @@ impl SinewApp {
             }
             Action::SaveAsPath(path) => self.save_or_notice(path),
             Action::Export(kind) => self.runtime.export.open(kind),
+            Action::ImportSkeleton => {
+                let start = self.start_dir();
+                self.runtime.import.open(start, ctx);
+            }
             Action::Undo => {
                 let before = scene.clone();
                 if self.history.undo(scene) {

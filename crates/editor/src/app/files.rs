@@ -71,6 +71,8 @@ pub enum DialogKind {
     SaveGlb,
     /// Pick the folder a frame sequence goes to.
     PickFolder,
+    /// Pick a glTF file (`.gltf` or `.glb`) to import a skeleton from.
+    OpenGltf,
 }
 
 /// Shows the rfd dialog `kind` on a thread of its own, starting in `start_in`; the receiver gets
@@ -92,12 +94,13 @@ pub fn spawn_dialog(
                 DialogKind::SavePng => rfd::FileDialog::new().add_filter("PNG image", &["png"]),
                 DialogKind::SaveGlb => rfd::FileDialog::new().add_filter("binary glTF", &["glb"]),
                 DialogKind::PickFolder => rfd::FileDialog::new(),
+                DialogKind::OpenGltf => rfd::FileDialog::new().add_filter("glTF", &["gltf", "glb"]),
             };
             if let Some(dir) = start_in {
                 dialog = dialog.set_directory(dir);
             }
             let picked = match kind {
-                DialogKind::OpenScene => dialog.pick_file(),
+                DialogKind::OpenScene | DialogKind::OpenGltf => dialog.pick_file(),
                 DialogKind::SaveScene => dialog.set_file_name("scene.ron").save_file(),
                 DialogKind::SavePng => dialog.set_file_name("render.png").save_file(),
                 DialogKind::SaveGlb => dialog.set_file_name("mesh.glb").save_file(),

@@ -56,6 +56,9 @@ pub fn menu_bar_ui(
                     action = Some(Action::Export(kind));
                 }
             }
+            if ui.button("Import glTF skeleton…").clicked() {
+                action = Some(Action::ImportSkeleton);
+            }
             super::recovery::autosave_menu_ui(ui, &mut state.persisted.autosave);
             ui.separator();
             if entry(ui, "Quit", Command::Quit, true) {

@@ -25,6 +25,7 @@ mod files;
 mod gpu_viewport;
 mod history;
 mod history_panel;
+pub mod import_skeleton;
 mod kelvinlet_tool;
 mod menu_bar;
 pub mod mirror;
@@ -90,6 +91,8 @@ struct Runtime {
     add_popup: Option<egui::Pos2>,
     /// File → Export…: its dialog and the export in flight.
     export: export_render::ExportRender,
+    /// File → Import glTF skeleton…: its dialog, read and fitting window.
+    import: import_skeleton::ImportSkeleton,
     /// An action that waits for the person to confirm discarding unsaved changes.
     confirm: Option<Action>,
     /// The title last sent to the window.
@@ -140,6 +143,7 @@ impl SinewApp {
                 rig: rig::Rig::default(),
                 add_popup: None,
                 export: export_render::ExportRender::default(),
+                import: import_skeleton::ImportSkeleton::default(),
                 confirm: None,
                 title: String::new(),
                 allow_close: false,
@@ -193,6 +197,12 @@ impl SinewApp {
     /// The rigging modes' runtime (the skin's weights among it).
     pub fn rig(&self) -> &rig::Rig {
         &self.runtime.rig
+    }
+
+    /// File → Import glTF skeleton…'s dialog, read and fitting window (tests read and set its
+    /// controls as the window would).
+    pub fn skeleton_import_mut(&mut self) -> &mut import_skeleton::ImportSkeleton {
+        &mut self.runtime.import
     }
 
     /// The transform tools, to pick a tool or mirror axis.
@@ -388,6 +398,7 @@ impl eframe::App for SinewApp {
             let (scene, state) = (&mut self.project.scene, &mut self.state);
             let tool = (self.runtime.sculpt.tool, self.runtime.sculpt.local);
             self.runtime.rig.viewport_ui(ui, rect, scene, state, tool);
+            self.runtime.import.preview_ui(ui, rect, &self.state);
         });
         actions.extend(add_menu::add_popup_ui(&ctx, &mut self.runtime.add_popup));
         let confirmed = self.confirm_ui(&ctx);
@@ -395,6 +406,8 @@ impl eframe::App for SinewApp {
         self.runtime
             .export
             .ui(&ctx, &self.project.scene, &self.state.timeline);
+        let (scene, state) = (&mut self.project.scene, &mut self.state);
+        self.runtime.import.ui(&ctx, scene, state);
         self.runtime.sculpt.mirror_edits(&mut self.project.scene);
 
         for action in actions {

@@ -17,6 +17,7 @@ mod files_ui;
 mod fold_ui;
 mod gpu_viewport_ui;
 mod groups_ui;
+mod import_skeleton_ui;
 mod kelvinlet_ui;
 mod overlays_ui;
 mod recovery_window;

@@ -11,7 +11,7 @@
 //! [`Rig::viewport_ui`] over the viewport; [`Rig::is_busy`] holds the history back while a joint
 //! transform runs.
 
-mod bones;
+pub mod bones;
 mod joint_gizmo;
 mod joint_modal;
 pub mod panel;
