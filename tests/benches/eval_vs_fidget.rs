@@ -8,7 +8,7 @@
 //! timed, both evaluators are compared at random points and the bench panics if they disagree,
 //! so the two timings are of the same function.
 //!
-//! Run with `cargo bench -p sinew-tests --bench eval_vs_fidget`. After the four benchmarks it
+//! Run with `cargo bench -p sinew-tests --features fidget --bench eval_vs_fidget`. After the four benchmarks it
 //! prints the sinew / fidget throughput ratios (read back from criterion's estimates).
 
 use std::hint::black_box;
