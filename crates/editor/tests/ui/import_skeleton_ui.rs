@@ -6,6 +6,7 @@
 use crate::common;
 
 use common::{harness, scene, snapshot, snapshot_harness_of};
+use eframe::egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::{Quat, Vec3};
@@ -226,8 +227,12 @@ fn merging_maps_joints_by_case_insensitive_name_and_drops_the_unmapped_ones_trac
                 .enumerate()
                 .all(|(i, t)| *t == Some(i))
         );
-        mapping.targets[3] = None;
     }
+    h.get_by_label("Every imported joint is mapped.");
+    // The row's combo, as a person would: open it and pick "(none)".
+    h.get_by_role_and_label(Role::ComboBox, &dropped).click();
+    h.run();
+    h.get_by_label("(none)").click();
     h.run();
     h.get_by_label(&format!("1 unmapped (their tracks are dropped): {dropped}"));
     h.get_by_label("Accept").click();
@@ -259,4 +264,15 @@ fn snapshot_of_the_fitting_window_with_its_preview() {
     h.get_by_label("Fit to shape").click();
     h.run();
     snapshot(&mut h, "import_skeleton_fit");
+}
+
+#[test]
+fn the_file_menu_offers_the_import() {
+    let mut h = harness(Project::new(creature_without_deformers()));
+    h.run();
+    assert!(h.query_by_label("Import glTF skeleton…").is_none());
+    h.get_by_label("File").click();
+    h.run();
+    // Clicking it opens the system's file dialog, which a test cannot answer; the entry is there.
+    assert!(h.query_by_label("Import glTF skeleton…").is_some());
 }
