@@ -178,62 +178,53 @@ fn a_folder_or_device_as_the_scene_is_named_once() {
     assert_eq!(err.matches("not read").count(), 1, "said twice: {err}");
 }
 
+/// `sinew render --backend gpu` of the default creature at 16×16 into a fresh folder named
+/// `name`, with `env` changing the environment: whether it succeeded, its stderr, and whether
+/// the PNG was written.
+fn gpu_render(name: &str, env: impl FnOnce(&mut Command) -> &mut Command) -> (bool, String, bool) {
+    let png = temp(name).join("x.png");
+    let mut command = sinew();
+    command.args([
+        "render",
+        "--backend",
+        "gpu",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--out",
+    ]);
+    command.arg(&png);
+    let out = env(&mut command).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    (out.status.success(), err, png.exists())
+}
+
 #[test]
 fn a_lost_gpu_device_falls_back_to_the_cpu_with_a_message() {
-    let dir = temp("device-lost");
-    let png = dir.join("x.png");
-    let out = sinew()
-        .args([
-            "render",
-            "--backend",
-            "gpu",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "--out",
-        ])
-        .arg(&png)
-        .env("SINEW_TEST_LOSE_GPU_DEVICE", "1")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
+    let (ok, err, written) =
+        gpu_render("device-lost", |c| c.env("SINEW_TEST_LOSE_GPU_DEVICE", "1"));
+    assert!(ok, "{err}");
     assert!(
         err.contains("the GPU failed")
             && err.contains("device was lost")
             && err.contains("on the CPU instead"),
         "{err}"
     );
-    assert!(png.exists());
+    assert!(written);
 }
 
 /// A GPU render on a machine without a display session (no `XDG_RUNTIME_DIR`, as in CI) prints
 /// no warning from Mesa's display probe, only sinew's own lines.
 #[test]
 fn a_headless_gpu_render_prints_no_display_warning() {
-    let dir = temp("headless");
-    let png = dir.join("x.png");
-    let out = sinew()
-        .args([
-            "render",
-            "--backend",
-            "gpu",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "--out",
-        ])
-        .arg(&png)
-        .env_remove("XDG_RUNTIME_DIR")
-        .env_remove("NODEVICE_SELECT")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
+    let (ok, err, written) = gpu_render("headless", |c| {
+        c.env_remove("XDG_RUNTIME_DIR")
+            .env_remove("NODEVICE_SELECT")
+    });
+    assert!(ok, "{err}");
     assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
-    assert!(png.exists());
+    assert!(written);
 }
 
 /// A skin whose weight solve would pass the weight budget (the walking creature's 24 joints on
