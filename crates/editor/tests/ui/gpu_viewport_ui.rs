@@ -14,9 +14,10 @@ use sinew_core::scene::Scene;
 use sinew_editor::app::{GpuCounters, Persisted, Project, SinewApp, ViewportChoice};
 use std::time::{Duration, Instant};
 
-/// Small, so a frame on lavapipe takes well under a second; panels off, so the viewport is most
-/// of it.
-const SIZE: [f32; 2] = [240.0, 180.0];
+/// Small, so a frame on lavapipe takes well under a second, and wide enough that the viewport's
+/// toolbar (which wraps onto more rows in a narrower view) leaves the bar in sight; panels off,
+/// so the viewport is most of it.
+const SIZE: [f32; 2] = [360.0, 240.0];
 
 fn twisted_bar() -> Scene {
     let path = concat!(
