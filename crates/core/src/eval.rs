@@ -10,7 +10,12 @@ use crate::brush::{
     rounded_box_distance, sphere_distance, torus_distance,
 };
 use crate::ir::{Op, Program};
+use crate::trace::control::RenderControl;
 use glam::{Mat3, Vec3};
+
+/// Work an evaluator runs between charges to its [`RenderControl`]: about 2 ms, so the atomic
+/// the render's rows share is touched rarely and a render stops within that of its budget.
+const CHARGE_EVERY: u64 = 1 << 20;
 
 /// Reusable stacks for evaluating one program on `N` points at a time.
 pub struct Evaluator<'a, const N: usize> {
@@ -21,7 +26,23 @@ pub struct Evaluator<'a, const N: usize> {
     colors: Vec<[Vec3; N]>,
     /// Number of lane-evaluations run so far (a run of `N` lanes counts `N`).
     pub evaluations: u64,
+    /// Work run so far in the units of [`crate::hull::point_cost`]: instructions run times
+    /// lanes, a brush skipped as far not counted, noise octaves counted as they run, plus the
+    /// fixed charge a run of a metered evaluator ([`Evaluator::metered`]).
+    pub work: u64,
     input: ([f32; N], [Vec3; N]),
+    meter: Option<Meter<'a>>,
+}
+
+/// The render a metered evaluator charges its work to.
+struct Meter<'a> {
+    control: &'a RenderControl<'a>,
+    /// Work charged for each run on top of the instructions (the tracer's step around it).
+    per_run: u64,
+    /// Of [`Evaluator::work`], what has been charged.
+    charged: u64,
+    /// Whether the render has passed its budget: every run then answers distance 0.
+    exhausted: bool,
 }
 
 /// The four tetrahedron directions of the gradient stencil.
@@ -42,7 +63,9 @@ impl Program {
             dists: vec![[0.0; N]; self.value_depth.max(1)],
             colors: vec![[Vec3::ZERO; N]; self.value_depth.max(1)],
             evaluations: 0,
+            work: 0,
             input: ([f32::INFINITY; N], [Vec3::ZERO; N]),
+            meter: None,
         }
     }
 
@@ -54,6 +77,40 @@ impl Program {
     /// Distance and colour at one point (allocates an evaluator).
     pub fn distance_color(&self, p: Vec3) -> (f32, Vec3) {
         self.evaluator::<1>().distance_color(p)
+    }
+}
+
+impl<'a, const N: usize> Evaluator<'a, N> {
+    /// The same evaluator charging its work, and `per_run` more for each run (the tracer's
+    /// step around it), to `control` as it goes. Once the render has passed its budget every
+    /// run answers distance 0, so whatever marches the field stops at its next step; the
+    /// tracer then drops the image and reports the budget ([`RenderControl::over_budget`]).
+    pub(crate) fn metered<'b>(
+        self,
+        control: &'b RenderControl<'b>,
+        per_run: u64,
+    ) -> Evaluator<'b, N>
+    where
+        'a: 'b,
+    {
+        Evaluator {
+            meter: Some(Meter {
+                control,
+                per_run,
+                charged: self.work,
+                exhausted: false,
+            }),
+            ..self
+        }
+    }
+
+    /// Charges the work not charged yet; a tracer calls it when its row ends.
+    pub(crate) fn charge_rest(&mut self) {
+        if let Some(meter) = &mut self.meter {
+            let rest = self.work - meter.charged;
+            meter.charged = self.work;
+            meter.exhausted |= !meter.control.charge(rest);
+        }
     }
 }
 
@@ -74,6 +131,19 @@ impl<const N: usize> Evaluator<'_, N> {
         self.evaluations += N as u64;
 
         let instrs = program.instrs.as_slice();
+        // Every instruction, less those a skip jumps over (subtracted there).
+        self.work += (instrs.len() * N) as u64;
+        if let Some(meter) = &mut self.meter {
+            self.work += meter.per_run;
+            if self.work - meter.charged >= CHARGE_EVERY {
+                let new = self.work - meter.charged;
+                meter.charged = self.work;
+                meter.exhausted |= !meter.control.charge(new);
+            }
+            if meter.exhausted {
+                return ([0.0; N], [Vec3::ZERO; N]);
+            }
+        }
         let mut pc = 0;
         while pc < instrs.len() {
             let ins = instrs[pc];
@@ -231,6 +301,7 @@ impl<const N: usize> Evaluator<'_, N> {
                 }
                 Op::Displace => {
                     let octaves = k[0] as usize;
+                    self.work += crate::hull::OCTAVE_COST * (octaves * N) as u64;
                     let out = &mut self.dists[vd - 1];
                     for o in 0..octaves {
                         let c = &k[1 + 14 * o..];
@@ -255,7 +326,9 @@ impl<const N: usize> Evaluator<'_, N> {
                         d > 0.0 && slope * d >= needed
                     });
                     if far {
-                        pc = k[9] as usize;
+                        let to = k[9] as usize;
+                        self.work -= (to.saturating_sub(pc) * N) as u64;
+                        pc = to;
                     }
                 }
                 Op::Input => {
@@ -364,6 +437,35 @@ fn morton(p: Vec3) -> u32 {
 mod tests {
     use super::*;
     use crate::scene::Scene;
+
+    #[test]
+    fn work_counts_the_instructions_run_and_not_those_a_far_brush_skips() {
+        use crate::brush::{Brush, Shape};
+        let sphere = |x: f32| {
+            let mut brush = Brush::new(Shape::Sphere { radius: 1.0 });
+            brush.transform.translation = Vec3::new(x, 0.0, 0.0);
+            brush
+        };
+        let compile = |brushes: &[Brush]| {
+            crate::ir::compile_brushes(brushes, &crate::validate::FieldPath::root()).unwrap()
+        };
+        // Twenty spheres in one place: none is ever far, every instruction runs.
+        let stacked = compile(&vec![sphere(0.0); 20]);
+        let mut e = stacked.evaluator::<1>();
+        e.distance(Vec3::new(0.5, 0.0, 0.0));
+        assert_eq!(e.work, crate::hull::point_cost(&stacked));
+        // Twenty in a row 10 apart: beside the first, the other nineteen are far and cost their
+        // skip test only.
+        let row = compile(&(0..20).map(|i| sphere(10.0 * i as f32)).collect::<Vec<_>>());
+        let full = crate::hull::point_cost(&row);
+        let mut e = row.evaluator::<1>();
+        e.distance(Vec3::new(-1.5, 0.0, 0.0));
+        assert!(e.work < full / 2, "{} of {full}", e.work);
+        // Four lanes run the program once for all four points: four times the work.
+        let mut e4 = stacked.evaluator::<4>();
+        e4.distances([Vec3::new(0.5, 0.0, 0.0); 4]);
+        assert_eq!(e4.work, 4 * crate::hull::point_cost(&stacked));
+    }
 
     #[test]
     fn batch_in_morton_order_returns_values_in_the_callers_order() {

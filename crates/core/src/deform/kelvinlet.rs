@@ -358,6 +358,11 @@ impl Profile {
 }
 
 impl Deform for Kelvinlet {
+    /// 17 to 24 M evaluations a second by kind: at most about 60 ns.
+    fn eval_cost(&self) -> u64 {
+        28
+    }
+
     fn eval(&self, p: Vec3) -> Evaluation {
         let r = p - self.centre;
         let prof = self.profile(r.length_squared());

@@ -223,6 +223,15 @@ pub trait Deform {
     fn fold_layer(&self, _p: Vec3) -> usize {
         0
     }
+
+    /// Cost of one [`Deform::eval`] in the units of [`crate::hull::point_cost`] (one
+    /// interpreter instruction at one point, about 2.1 ns): what the tracers charge to a render's
+    /// work budget ([`crate::trace::control::RenderControl`]) for each evaluation. The kinds'
+    /// figures come from the `deformers` benchmark (`docs/deformers.md`); a map that does not
+    /// say is charged as a bend, the dearest of the closed-form maps.
+    fn eval_cost(&self) -> u64 {
+        32
+    }
 }
 
 /// `a bᵀ`, the outer product of two vectors.

@@ -522,6 +522,12 @@ impl<W: WeightField> SkinDeformer<W> {
 }
 
 impl<W: WeightField> Deform for SkinDeformer<W> {
+    /// A weight lookup and a blend over the joints: 6.6 M DQS evaluations a second with 4
+    /// joints (150 ns), taken as 16 + 14 a joint.
+    fn eval_cost(&self) -> u64 {
+        16 + 14 * self.motions.len() as u64
+    }
+
     fn eval(&self, p: Vec3) -> Evaluation {
         match self.mode {
             SkinMode::Lbs => self.eval_lbs(p),

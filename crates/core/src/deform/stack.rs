@@ -170,6 +170,14 @@ impl Deform for DeformerStack {
         smallest.0
     }
 
+    /// Each layer's cost plus the Jacobian product chaining it (4).
+    fn eval_cost(&self) -> u64 {
+        self.layers
+            .iter()
+            .map(|layer| layer.as_deform().eval_cost() + 4)
+            .sum()
+    }
+
     fn support(&self) -> Support {
         self.layers.iter().fold(
             Support::Bounded(crate::bounds::Aabb::empty()),

@@ -51,6 +51,11 @@ impl Twist {
 }
 
 impl Deform for Twist {
+    /// 20 M evaluations a second: about 50 ns.
+    fn eval_cost(&self) -> u64 {
+        24
+    }
+
     fn forward(&self, p: Vec3) -> Vec3 {
         let n = self.axis.normalize();
         let r = p - self.origin;

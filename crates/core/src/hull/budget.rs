@@ -35,7 +35,7 @@ pub const MAX_SUBDIVIDED_TRIANGLES: usize = 1 << 19;
 
 /// Interpreter cost of one noise octave of [`Op::Displace`], in plain instructions: a
 /// rotation, a phase and a few sines per octave.
-const OCTAVE_COST: u64 = 8;
+pub(crate) const OCTAVE_COST: u64 = 8;
 
 /// Cost of evaluating `program` at one point, in instructions as the interpreter runs them:
 /// every instruction once (a repetition folds the point into one cell, so a repeated brush

@@ -36,6 +36,7 @@ mod tetra;
 #[cfg(test)]
 pub(crate) mod tests;
 
+pub(crate) use budget::OCTAVE_COST;
 pub(crate) use budget::count as budget_count;
 pub use budget::{MAX_BUILD_WORK, MAX_HULL_TRIANGLES, MAX_SUBDIVIDED_TRIANGLES, point_cost};
 pub use build::{

@@ -3,9 +3,29 @@
 //! A [`RenderControl`] travels with every CPU tracer: each image row reports itself done through
 //! it, and each row first asks it whether the render was cancelled, so a cancelled render stops
 //! within a row's time. A [`CancelToken`] is the handle another thread holds to cancel.
+//!
+//! It also meters the render's work: each tracer allows itself [`MAX_TRACE_WORK_PER_PIXEL`] for
+//! every pixel it traces ([`RenderControl::meter_pixels`]) and charges each pixel's work as it
+//! finishes it ([`RenderControl::charge`]); a render that passes its allowance stops as a cancelled
+//! one does, and the caller reports [`RenderControl::over_budget`] as an error (see
+//! `docs/limits.md`).
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+
+/// Most tracing work a render may do for each pixel it traces, in the units of
+/// [`crate::hull::point_cost`] (one interpreter instruction at one point): 20 M a pixel, 5.1 G
+/// for a 16 × 16 image, about 8 s of tracing on the two cores of the reference machine (the
+/// dearest 16 × 16 scene measured, 1024 spheres each displaced by six octaves of noise, charged
+/// 4.9 G units and took 7.7 s), which with the hull, mesh and weight budgets keeps a 16 × 16
+/// render of any valid scene within about 10 s. The allowance is for the image as a whole, so a
+/// few slow pixels (grazing rays that take every iteration) cost nothing while the rest are
+/// cheap.
+pub const MAX_TRACE_WORK_PER_PIXEL: u64 = 20_000_000;
+
+/// Work charged for each evaluation of the field on top of the interpreter's own count: the
+/// step, bound and interval bookkeeping around it, in the same units.
+pub(crate) const STEP_OVERHEAD: u64 = 8;
 
 /// A flag another thread sets to stop a render; cheap to clone, all clones share one flag.
 #[derive(Debug, Clone, Default)]
@@ -33,6 +53,12 @@ pub struct RenderControl<'a> {
     on_rows: &'a (dyn Fn(u32) + Sync),
     cancel: Option<CancelToken>,
     rows: AtomicU32,
+    /// Work charged so far.
+    work: AtomicU64,
+    /// Work allowed: grown by [`RenderControl::meter_pixels`] unless `fixed`.
+    budget: AtomicU64,
+    /// Whether the budget was set once for the whole render ([`RenderControl::with_work_budget`]).
+    fixed: bool,
 }
 
 impl std::fmt::Debug for RenderControl<'_> {
@@ -40,6 +66,7 @@ impl std::fmt::Debug for RenderControl<'_> {
         f.debug_struct("RenderControl")
             .field("cancelled", &self.cancelled())
             .field("rows", &self.rows_done())
+            .field("work", &self.work_done())
             .finish_non_exhaustive()
     }
 }
@@ -51,6 +78,9 @@ impl<'a> RenderControl<'a> {
             on_rows,
             cancel: None,
             rows: AtomicU32::new(0),
+            work: AtomicU64::new(0),
+            budget: AtomicU64::new(0),
+            fixed: false,
         }
     }
 
@@ -65,9 +95,57 @@ impl<'a> RenderControl<'a> {
         self
     }
 
-    /// Whether the render should stop now.
+    /// The same control with a budget of `work` for the whole render, in place of
+    /// [`MAX_TRACE_WORK_PER_PIXEL`] for each pixel traced (tests that refuse a render just past
+    /// what it needs).
+    pub fn with_work_budget(mut self, work: u64) -> Self {
+        self.budget = AtomicU64::new(work);
+        self.fixed = true;
+        self
+    }
+
+    /// Whether the render should stop now: it was cancelled or has passed its work budget.
     pub fn cancelled(&self) -> bool {
-        self.cancel.as_ref().is_some_and(CancelToken::is_cancelled)
+        self.cancel.as_ref().is_some_and(CancelToken::is_cancelled) || self.over_budget()
+    }
+
+    /// Whether the render has done more work than its budget allows.
+    pub fn over_budget(&self) -> bool {
+        self.work_done() > self.work_budget()
+    }
+
+    /// Work charged so far, in the units of [`crate::hull::point_cost`].
+    pub fn work_done(&self) -> u64 {
+        self.work.load(Ordering::Relaxed)
+    }
+
+    /// Work allowed so far: [`MAX_TRACE_WORK_PER_PIXEL`] for each pixel traced, or the budget
+    /// set by [`RenderControl::with_work_budget`].
+    pub fn work_budget(&self) -> u64 {
+        self.budget.load(Ordering::Relaxed)
+    }
+
+    /// Allows the work of `pixels` more traced pixels; each tracer calls it once for its image.
+    pub(crate) fn meter_pixels(&self, pixels: u64) {
+        if !self.fixed {
+            let allowance = pixels.saturating_mul(MAX_TRACE_WORK_PER_PIXEL);
+            // Saturating: an image can never make the budget wrap to a small number.
+            let _ = self
+                .budget
+                .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |b| {
+                    Some(b.saturating_add(allowance))
+                });
+        }
+    }
+
+    /// Charges `work` and says whether the render is still within its budget (the tracer stops
+    /// its row when not).
+    pub(crate) fn charge(&self, work: u64) -> bool {
+        let done = self
+            .work
+            .fetch_add(work, Ordering::Relaxed)
+            .saturating_add(work);
+        done <= self.work_budget()
     }
 
     /// Rows finished so far.
@@ -85,5 +163,56 @@ impl<'a> RenderControl<'a> {
     pub fn rows_finished(&self, rows: u32) {
         let done = self.rows.fetch_add(rows, Ordering::Relaxed) + rows;
         (self.on_rows)(done);
+    }
+}
+
+/// A deformation that counts its evaluations, so a tracer can charge what shading and Newton
+/// inverses spent on it; one lives in each row's task (it is not `Sync`).
+pub(crate) struct CountedDeform<'a> {
+    inner: &'a dyn crate::deform::Deform,
+    evals: std::cell::Cell<u64>,
+}
+
+impl<'a> CountedDeform<'a> {
+    /// Counts the evaluations of `inner`, from none.
+    pub(crate) fn new(inner: &'a dyn crate::deform::Deform) -> Self {
+        Self {
+            inner,
+            evals: std::cell::Cell::new(0),
+        }
+    }
+
+    /// The work of the evaluations counted so far.
+    pub(crate) fn work(&self) -> u64 {
+        self.evals.get().saturating_mul(self.inner.eval_cost())
+    }
+
+    fn count(&self) {
+        self.evals.set(self.evals.get() + 1);
+    }
+}
+
+impl crate::deform::Deform for CountedDeform<'_> {
+    fn forward(&self, p: glam::Vec3) -> glam::Vec3 {
+        self.count();
+        self.inner.forward(p)
+    }
+
+    fn eval(&self, p: glam::Vec3) -> crate::deform::Evaluation {
+        self.count();
+        self.inner.eval(p)
+    }
+
+    fn support(&self) -> crate::deform::Support {
+        self.inner.support()
+    }
+
+    fn fold_layer(&self, p: glam::Vec3) -> usize {
+        self.count();
+        self.inner.fold_layer(p)
+    }
+
+    fn eval_cost(&self) -> u64 {
+        self.inner.eval_cost()
     }
 }

@@ -164,6 +164,25 @@ pub enum RenderError {
     /// The hull or mesh could not be built.
     #[error(transparent)]
     Hull(#[from] HullError),
+    /// Tracing passed its work budget (see [`crate::trace::control::MAX_TRACE_WORK_PER_PIXEL`])
+    /// and was stopped.
+    #[error(
+        "tracing passed its work budget of {} (for {pixels} pixels) and was stopped: rays are \
+         taking too many steps through too costly a field. Lower `render.max_iterations` \
+         (now {max_iterations}), raise `render.hit_threshold` (now {hit_threshold}), or use \
+         fewer brushes or deformers (limits: docs/limits.md)",
+        crate::hull::budget_count(*budget)
+    )]
+    TraceWork {
+        /// The work allowed, in the units of [`crate::hull::point_cost`].
+        budget: u64,
+        /// Pixels the render traces.
+        pixels: u64,
+        /// The scene's `render.max_iterations`.
+        max_iterations: u32,
+        /// The scene's `render.hit_threshold`.
+        hit_threshold: f32,
+    },
 }
 
 /// Renders `scene` with `method`; `weights` holds one weight field per skin deformer, in order.
@@ -203,6 +222,29 @@ pub fn render_scene_controlled(
 /// reporting to `control`; the body of [`CpuTracer`]. A cancelled render returns
 /// [`TraceError::Cancelled`], never a partial image.
 pub(crate) fn trace_on_cpu(
+    scene: &CompiledScene,
+    hulls: &mut HullStages,
+    view: &Viewport,
+    control: &RenderControl<'_>,
+) -> Result<MethodRender, TraceError> {
+    let traced = trace_within_budget(scene, hulls, view, control);
+    if control.over_budget() {
+        let (width, height) = view.traced_size();
+        let settings = &scene.scene.render;
+        return Err(RenderError::TraceWork {
+            budget: control.work_budget(),
+            pixels: u64::from(width) * u64::from(height),
+            max_iterations: settings.max_iterations,
+            hit_threshold: settings.hit_threshold,
+        }
+        .into());
+    }
+    traced
+}
+
+/// The body of [`trace_on_cpu`]: a render that passes its work budget stops as a cancelled one
+/// does, and [`trace_on_cpu`] names why.
+fn trace_within_budget(
     scene: &CompiledScene,
     hulls: &mut HullStages,
     view: &Viewport,

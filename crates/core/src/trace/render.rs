@@ -1,6 +1,6 @@
 //! The parallel image loop of the CPU sphere tracer: one rayon task per row.
 
-use super::control::RenderControl;
+use super::control::{RenderControl, STEP_OVERHEAD};
 use super::shade::{ShadeScale, background, shade};
 use super::sphere::{TraceLimits, sphere_trace};
 use crate::camera::Camera;
@@ -56,6 +56,7 @@ pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
     };
     let mut out = Render::new(w, h);
     let origin = rays.origin();
+    control.meter_pixels(u64::from(w) * u64::from(h));
     out.color
         .par_chunks_mut(w as usize)
         .zip(out.depth.par_chunks_mut(w as usize))
@@ -67,9 +68,12 @@ pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
             if control.cancelled() {
                 return;
             }
-            let mut e1 = program.evaluator::<1>();
-            let mut e4 = program.evaluator::<4>();
+            let mut e1 = program.evaluator::<1>().metered(control, STEP_OVERHEAD);
+            let mut e4 = program.evaluator::<4>().metered(control, STEP_OVERHEAD);
             for i in 0..w as usize {
+                if control.cancelled() {
+                    return;
+                }
                 let dir = rays.direction(i as u32, j as u32);
                 let traced = trace_pixel(
                     program,
@@ -102,6 +106,8 @@ pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
                 color[i] = c;
                 shading[i] = se + 5;
             }
+            e1.charge_rest();
+            e4.charge_rest();
             control.row_done();
         });
     out

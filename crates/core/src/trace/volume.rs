@@ -22,6 +22,7 @@ use crate::eval::Evaluator;
 use crate::hull::{HullBvh, HullMesh};
 use crate::image::{Render, Termination};
 use crate::noise::{Octave, octaves};
+use crate::trace::control::STEP_OVERHEAD;
 use crate::trace::nlst::velocity_det;
 use crate::trace::shade::background;
 use crate::trace::{RenderControl, RenderJob};
@@ -368,6 +369,7 @@ pub fn render_volume(
     };
     let mut out = Render::new(w, h);
     let origin = rays.origin();
+    control.meter_pixels(u64::from(w) * u64::from(h));
     out.color
         .par_chunks_mut(w as usize)
         .zip(out.depth.par_chunks_mut(w as usize))
@@ -378,9 +380,15 @@ pub fn render_volume(
             if control.cancelled() {
                 return;
             }
-            let mut e1 = program.evaluator::<1>();
+            // Each step evaluates S and D once (the curve's velocity).
+            let mut e1 = program
+                .evaluator::<1>()
+                .metered(control, STEP_OVERHEAD + deform.eval_cost());
             let (mut hits, mut intervals) = (Vec::new(), Vec::new());
             for i in 0..w as usize {
+                if control.cancelled() {
+                    return;
+                }
                 let dir = rays.direction(i as u32, j as u32);
                 bvh.intervals(
                     origin,
@@ -399,6 +407,7 @@ pub fn render_volume(
                     Termination::Miss
                 };
             }
+            e1.charge_rest();
             control.row_done();
         });
     out

@@ -7,6 +7,7 @@ use crate::deform::Deform;
 use crate::hull::{HullBvh, HullError, HullMesh, HullSettings, build_hull};
 use crate::image::Render;
 use crate::ir::Program;
+use crate::trace::control::{CountedDeform, STEP_OVERHEAD};
 use crate::trace::shade::{ShadeScale, background, shade};
 use crate::trace::{RenderControl, RenderJob};
 use glam::Vec3;
@@ -81,6 +82,8 @@ pub fn render_curved(
     let deformer_total = AtomicU64::new(0);
     let folds = AtomicU32::new(0);
     let origin = rays.origin();
+    control.meter_pixels(u64::from(w) * u64::from(h));
+    let deform_cost = deform.eval_cost();
     let curved = CurvedRays::new(
         program,
         edits,
@@ -104,18 +107,30 @@ pub fn render_curved(
                 if control.cancelled() {
                     return;
                 }
-                let mut e1 = program.evaluator::<1>();
-                let mut e4 = program.evaluator::<4>();
-                let mut edits_eval = edits.map(|p| p.evaluator::<1>());
+                // A step along a curve evaluates S and D once each (D for the velocity), so the
+                // field's runs are charged D's cost as well.
+                let per_step = STEP_OVERHEAD + deform_cost;
+                let mut e1 = program.evaluator::<1>().metered(control, per_step);
+                let mut e4 = program.evaluator::<4>().metered(control, STEP_OVERHEAD);
+                let mut edits_eval = edits.map(|p| p.evaluator::<1>().metered(control, per_step));
                 let mut field = CurveField {
                     base: &mut e1,
                     edits: edits_eval.as_mut(),
                     edits_lipschitz: edits.map_or(0.0, |p| p.lipschitz),
                 };
-                let mut gap_eval = edits.map(gap_evaluator);
+                let mut gap_eval = edits.map(|p| gap_evaluator(p).metered(control, STEP_OVERHEAD));
                 let mut scratch = PixelScratch::default();
                 let mut row_deformer = 0u64;
+                // Shading's Newton inverses take several D for each S: counted, and charged
+                // after each pixel.
+                let shading_deform = CountedDeform::new(deform);
+                let mut shading_charged = 0;
                 for i in 0..w as usize {
+                    let shading_work = shading_deform.work();
+                    if !control.charge(shading_work - shading_charged) {
+                        return;
+                    }
+                    shading_charged = shading_work;
                     let dir = rays.direction(i as u32, j as u32);
                     let traced = curved.trace(&mut field, gap_eval.as_mut(), &mut scratch, dir);
                     evals[i] += traced.evals;
@@ -157,7 +172,7 @@ pub fn render_curved(
                     let albedo = field.value_color(r.x_hat, p).1;
                     let mut shading_field = DeformedShadingField {
                         field: &mut field,
-                        deform,
+                        deform: &shading_deform,
                         guess: r.x_hat,
                         last: f32::MAX,
                         hull: Some((hull, &bvh)),
@@ -167,6 +182,15 @@ pub fn render_curved(
                     shading[i] = se + 5;
                 }
                 deformer_total.fetch_add(row_deformer, Ordering::Relaxed);
+                control.charge(shading_deform.work() - shading_charged);
+                field.base.charge_rest();
+                if let Some(e) = field.edits.as_mut() {
+                    e.charge_rest();
+                }
+                if let Some(e) = gap_eval.as_mut() {
+                    e.charge_rest();
+                }
+                e4.charge_rest();
                 control.row_done();
             },
         );
