@@ -511,15 +511,23 @@ fn antialiased_stills_match_the_cpu() {
     scene.render.width = 48;
     scene.render.height = 48;
     let (method, curve) = (nlst(), CurveOptions::default());
-    let cpu = antialiased(&scene, 3, |s| -> Result<_, AnyError> {
-        Ok(render_scene(s, method, &curve, &[], &|_| {})?)
-    })
+    let cpu = antialiased(
+        &scene,
+        3,
+        |s| -> Result<_, AnyError> { Ok(render_scene(s, method, &curve, &[], &|_| {})?) },
+        |_| false,
+    )
     .unwrap();
-    let gpu = antialiased(&scene, 3, |s| -> Result<_, AnyError> {
-        Ok(renderer
-            .render(s, method, &curve, &[])?
-            .into_method_render(method))
-    })
+    let gpu = antialiased(
+        &scene,
+        3,
+        |s| -> Result<_, AnyError> {
+            Ok(renderer
+                .render(s, method, &curve, &[])?
+                .into_method_render(method))
+        },
+        |_| false,
+    )
     .unwrap();
     assert!(cpu.resolved_pixels > 0 && gpu.resolved_pixels > 0);
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;

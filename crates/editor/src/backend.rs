@@ -8,11 +8,16 @@
 
 use anyhow::{Context, Result};
 use sinew_core::deform::SharedWeights;
+use sinew_core::live::TraceError;
 use sinew_core::scene::Scene;
 use sinew_core::trace::RenderControl;
 use sinew_core::trace::antialias::{Antialiased, antialiased, samples_that_fit};
-use sinew_core::trace::method::{CurveOptions, Method, MethodRender, render_scene_controlled};
+use sinew_core::trace::control::MAX_TRACE_WORK_PER_PIXEL;
+use sinew_core::trace::method::{
+    CurveOptions, Method, MethodRender, RenderError, render_scene_controlled,
+};
 use sinew_gpu::{GpuContext, GpuRenderer};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Where a render runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -103,6 +108,11 @@ pub fn render(
 /// A still of `scene`: [`render`] at its size and, with `samples` above 1, antialiased from a
 /// `samples × samples` supersampled render on the same backend
 /// ([`sinew_core::trace::antialias`]); depth and counts stay those of the pixel centres.
+///
+/// The still and its samples share one tracing work budget, that of the still's own pixels
+/// ([`MAX_TRACE_WORK_PER_PIXEL`] each), so antialiasing cannot make a still dearer than the
+/// budget allows: samples that would pass it are skipped ([`Antialiased::skipped`]). Rows are
+/// reported to `control`, and cancelling it cancels the still.
 pub fn render_still(
     gpu: Option<&GpuRenderer<'_>>,
     scene: &Scene,
@@ -112,9 +122,28 @@ pub fn render_still(
     samples: u32,
     control: &RenderControl<'_>,
 ) -> Result<Antialiased> {
-    antialiased(scene, samples, |s| {
-        render(gpu, s, method, curve, weights, control)
-    })
+    let reported = AtomicU32::new(0);
+    let forward = |done: u32| {
+        let before = reported.swap(done, Ordering::Relaxed);
+        control.rows_finished(done.saturating_sub(before));
+    };
+    let pixels = u64::from(scene.render.width) * u64::from(scene.render.height);
+    let mut still = RenderControl::new(&forward)
+        .with_work_budget(pixels.saturating_mul(MAX_TRACE_WORK_PER_PIXEL));
+    if let Some(token) = control.cancel_token() {
+        still = still.cancelled_by(token);
+    }
+    antialiased(
+        scene,
+        samples,
+        |s| render(gpu, s, method, curve, weights, &still),
+        |e| {
+            matches!(
+                e.downcast_ref::<TraceError>(),
+                Some(TraceError::Render(RenderError::TraceWork { .. }))
+            )
+        },
+    )
 }
 
 /// Rows a [`render_still`] of a `width × height` image reports in all: the image's and its

@@ -342,6 +342,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         let (w, h, rgb) = heatmap::draw(image.width, image.height, &centi_px);
         crate::outputs::write_png(path, w, h, &rgb)?;
     }
+    if let Some(reason) = &result.skipped {
+        eprintln!("not antialiased: {reason} (`--antialias 1` leaves the samples out)");
+    }
     eprintln!(
         "wrote {} ({}x{}, {}, {:.0} ms)",
         out.display(),
@@ -393,6 +396,9 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
         )?;
         if args.debug_failures {
             still.render.render.mark_failures();
+        }
+        if let Some(reason) = &still.skipped {
+            bar.suspend(|| eprintln!("a frame is not antialiased: {reason}"));
         }
         Ok(still)
     };

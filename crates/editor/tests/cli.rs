@@ -268,3 +268,67 @@ fn a_weight_solve_over_its_budget_is_refused_naming_the_resolution() {
     }
     assert_eq!(err.matches("weight budget").count(), 1, "said once: {err}");
 }
+
+/// 1024 overlapping spheres, each displaced by six octaves of noise, with the most iterations
+/// and a tiny hit threshold: its costliest rays take tens of millions of units of tracing work,
+/// the budget being 20 M a pixel for the image as a whole (`docs/limits.md`).
+fn costly_cluster(width: u32) -> String {
+    let brushes: Vec<String> = (0..1024u32)
+        .map(|i| {
+            let f = |k: u32| (((i * k) % 97) as f32 / 97.0 - 0.5) * 0.2;
+            format!(
+                "Brush(shape: Sphere(radius: 1.0), transform: Transform(translation: ({:?}, \
+                 {:?}, {:?})), displace: Some(Displace(amplitude: 0.3, frequency: 200.0, \
+                 octaves: 6)))",
+                f(7),
+                f(13),
+                f(29)
+            )
+        })
+        .collect();
+    format!(
+        "Scene(version: 1, render: RenderSettings(width: {width}, height: {width}, \
+         max_iterations: 100000, hit_threshold: 0.001), brushes: [{}])",
+        brushes.join(", ")
+    )
+}
+
+#[test]
+fn tracing_past_its_work_budget_is_refused_and_antialiasing_gives_way_to_it() {
+    let dir = temp("trace-work");
+    // At 2 × 2 the costliest rays pass the image's 80 M units: refused, naming what to lower.
+    let small = dir.join("cluster2.ron");
+    std::fs::write(&small, costly_cluster(2)).unwrap();
+    let (ok, err) = stderr_of(&[
+        "render".as_ref(),
+        small.as_os_str(),
+        "--out".as_ref(),
+        dir.join("a.png").as_os_str(),
+    ]);
+    assert!(!ok, "{err}");
+    for part in [
+        "cluster2.ron",
+        "work budget of 80.0 M",
+        "render.max_iterations` (now 100000)",
+    ] {
+        assert!(err.contains(part), "{part:?} missing: {err}");
+    }
+    assert!(!dir.join("a.png").exists(), "no image is written");
+    // At 4 × 4 the image fits its 320 M, its 3 × 3 samples (9 times the work) do not: the
+    // image is written at its pixel centres, and the samples are said to be left out.
+    let medium = dir.join("cluster4.ron");
+    std::fs::write(&medium, costly_cluster(4)).unwrap();
+    let png = dir.join("b.png");
+    let (ok, err) = stderr_of(&[
+        "render".as_ref(),
+        medium.as_os_str(),
+        "--out".as_ref(),
+        png.as_os_str(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("not antialiased") && err.contains("--antialias 1"),
+        "{err}"
+    );
+    assert!(png.exists());
+}

@@ -106,14 +106,22 @@ pub struct Antialiased {
     pub resolved_pixels: usize,
     /// SDF evaluations of the sample render (visibility and shading), beyond the image's own.
     pub sample_evals_total: u64,
+    /// Why the samples were not taken although asked for: the sample render passed the still's
+    /// tracing work budget, and the image is the pixel centres' alone.
+    pub skipped: Option<String>,
 }
 
 /// Renders `scene` with `render` (any backend) at its size, then, with `samples` above 1, its
-/// [`sample_scene`] too, and [`resolve`]s the image's colours from the samples.
+/// [`sample_scene`] too, and [`resolve`]s the image's colours from the samples. A sample render
+/// that fails with an error `over_budget` recognises (the still's tracing work budget, see
+/// [`crate::trace::control`]) leaves the image as traced at its pixel centres, with the reason in
+/// [`Antialiased::skipped`]: the samples cost about `samples²` times the image, and a still that
+/// could be drawn is not refused for its antialiasing.
 pub fn antialiased<E: From<AntialiasError>>(
     scene: &Scene,
     samples: u32,
     mut render: impl FnMut(&Scene) -> Result<MethodRender, E>,
+    over_budget: impl Fn(&E) -> bool,
 ) -> Result<Antialiased, E> {
     let sampled_scene = sample_scene(scene, samples)?;
     let mut image = render(scene)?;
@@ -123,10 +131,26 @@ pub fn antialiased<E: From<AntialiasError>>(
             samples: 1,
             resolved_pixels: 0,
             sample_evals_total: 0,
+            skipped: None,
         });
     };
     let (sampled_scene, samples) = sampled_scene;
-    let sampled = render(&sampled_scene)?.render;
+    let sampled = match render(&sampled_scene) {
+        Ok(sampled) => sampled.render,
+        Err(e) if over_budget(&e) => {
+            return Ok(Antialiased {
+                render: image,
+                samples: 1,
+                resolved_pixels: 0,
+                sample_evals_total: 0,
+                skipped: Some(format!(
+                    "its {samples}×{samples} samples passed the tracing work budget the image \
+                     shares with them"
+                )),
+            });
+        }
+        Err(e) => return Err(e),
+    };
     let resolved_pixels = resolve(&mut image.render, &sampled, samples);
     let sample_evals_total = sampled
         .evals
@@ -139,6 +163,7 @@ pub fn antialiased<E: From<AntialiasError>>(
         samples,
         resolved_pixels,
         sample_evals_total,
+        skipped: None,
     })
 }
 
@@ -177,11 +202,49 @@ mod tests {
     }
 
     #[test]
+    fn samples_that_pass_the_budget_leave_the_image_as_traced_and_say_so() {
+        let scene = sphere_scene(16);
+        let reference = plain(&scene).unwrap().render;
+        let mut calls = 0;
+        let aa = antialiased(
+            &scene,
+            3,
+            |s| {
+                calls += 1;
+                if calls == 2 {
+                    Err("over budget".into())
+                } else {
+                    plain(s)
+                }
+            },
+            |e: &AnyError| e.to_string() == "over budget",
+        )
+        .unwrap();
+        assert_eq!(aa.samples, 1);
+        assert_eq!(aa.render.render.color, reference.color);
+        assert!(aa.skipped.unwrap().contains("3×3 samples"));
+        // Any other failure of the samples is the still's failure.
+        let failed = antialiased(&scene, 3, plain_then_fail(), |_| false);
+        assert!(failed.is_err());
+    }
+
+    fn plain_then_fail() -> impl FnMut(&Scene) -> Result<MethodRender, AnyError> {
+        let mut first = true;
+        move |s| {
+            if std::mem::take(&mut first) {
+                plain(s)
+            } else {
+                Err("the GPU was lost".into())
+            }
+        }
+    }
+
+    #[test]
     fn an_antialiased_sphere_has_soft_edges_and_the_plain_interior_depth_and_counts() {
         let size = 40;
         let scene = sphere_scene(size);
         let reference = plain(&scene).unwrap().render;
-        let aa = antialiased(&scene, 3, plain).unwrap();
+        let aa = antialiased(&scene, 3, plain, |_| false).unwrap();
         let image = &aa.render.render;
         // Depth, terminations and counts are the pixel centres', bit for bit.
         assert_eq!(image.depth, reference.depth);
@@ -245,10 +308,10 @@ mod tests {
     #[test]
     fn one_sample_is_the_plain_render_and_too_many_are_refused() {
         let scene = sphere_scene(12);
-        let one = antialiased(&scene, 1, plain).unwrap();
+        let one = antialiased(&scene, 1, plain, |_| false).unwrap();
         assert_eq!(one.render.render.color, plain(&scene).unwrap().render.color);
         assert_eq!(one.sample_evals_total, 0);
-        let e = antialiased(&scene, MAX_SAMPLES + 1, plain).unwrap_err();
+        let e = antialiased(&scene, MAX_SAMPLES + 1, plain, |_| false).unwrap_err();
         assert!(e.to_string().contains("1 to 4 samples"), "{e}");
         // A sample render over the size limit takes fewer samples, down to none.
         assert_eq!(samples_that_fit(3000, 100, 3), 2);

@@ -104,6 +104,12 @@ impl<'a> RenderControl<'a> {
         self
     }
 
+    /// The token that cancels this control, if any: a caller that makes a control of its own
+    /// for part of a render passes it on.
+    pub fn cancel_token(&self) -> Option<&CancelToken> {
+        self.cancel.as_ref()
+    }
+
     /// Whether the render should stop now: it was cancelled or has passed its work budget.
     pub fn cancelled(&self) -> bool {
         self.cancel.as_ref().is_some_and(CancelToken::is_cancelled) || self.over_budget()

@@ -95,8 +95,13 @@ fn still(
     )?;
     shared::write_still(&path, &still)?;
     let image = &still.render.render;
+    let antialiasing = if still.skipped.is_some() {
+        ", not antialiased: the samples would pass the tracing work budget"
+    } else {
+        ""
+    };
     Ok(format!(
-        "{} ({}×{}, {})",
+        "{} ({}×{}, {}{antialiasing})",
         path.display(),
         image.width,
         image.height,
