@@ -87,8 +87,9 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     );
     if args.skinned {
         what += &format!(
-            ", {} joints, {} animations",
-            exported.joints, exported.animations
+            ", {}, {}",
+            crate::counted::counted(exported.joints, "joint", "joints"),
+            crate::counted::counted(exported.animations, "animation", "animations")
         );
     }
     eprintln!(

@@ -50,10 +50,10 @@ pub fn run(args: &ImportArgs) -> Result<()> {
         .map(|(name, duration)| format!("{name:?} ({duration:.2} s)"))
         .collect();
     eprintln!(
-        "{} {} ({} joints) {} deformers[{}] of {}; clips: {}",
+        "{} {} ({}) {} deformers[{}] of {}; clips: {}",
         if report.created { "added" } else { "merged" },
         args.file.display(),
-        report.joints,
+        crate::counted::counted(report.joints, "joint", "joints"),
         if report.created { "as" } else { "into" },
         report.deformer,
         args.into.display(),

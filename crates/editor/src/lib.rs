@@ -3,6 +3,7 @@
 
 pub mod app;
 mod backend;
+mod counted;
 mod drawn;
 mod export_cmd;
 mod import_cmd;

@@ -417,8 +417,8 @@ fn run_frames(args: &RenderArgs, scene: Scene, file: &str, range: FrameRange) ->
     )?;
     bar.finish_and_clear();
     eprintln!(
-        "wrote {} frames to {} ({:.1} s)",
-        range.len(),
+        "wrote {} to {} ({:.1} s)",
+        crate::counted::counted(range.len(), "frame", "frames"),
         dir.display(),
         start.elapsed().as_secs_f64()
     );

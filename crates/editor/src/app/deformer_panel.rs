@@ -10,6 +10,7 @@ use super::actions::selection_bounds;
 use super::check::commit;
 use super::editor_state::EditorState;
 use super::properties::{Fields, error_ui, fields_grid, section};
+use crate::counted::counted;
 use eframe::egui;
 use glam::{Mat3, Vec3};
 use sinew_core::bounds::Aabb;
@@ -144,10 +145,10 @@ pub(super) fn summary(deformer: &Deformer) -> String {
             format!("FFD {x}×{y}×{z}, {moved} points moved")
         }
         Deformer::Skin(s) => format!(
-            "Skin {} joints, {}, {} clips",
-            s.joints.len(),
+            "Skin {}, {}, {}",
+            counted(s.joints.len(), "joint", "joints"),
             mode_name(s.mode),
-            s.clips.len()
+            counted(s.clips.len(), "clip", "clips")
         ),
     }
 }

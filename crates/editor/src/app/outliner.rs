@@ -14,6 +14,7 @@ use super::check::{check, commit_brush};
 use super::editor_state::EditorState;
 use super::transform::math::{placement, transform_in};
 use super::transform::{frame_inside, parent_frame};
+use crate::counted::counted;
 use eframe::egui;
 use sinew_core::brush::{Brush, CsgOp, Shape};
 use sinew_core::scene::Scene;
@@ -149,7 +150,7 @@ fn moved(scene: &Scene, from: &BrushPath, to: &Drop) -> Result<Option<(Scene, Br
 pub fn outliner_ui(ui: &mut egui::Ui, scene: &mut Scene, state: &mut EditorState) -> Vec<Action> {
     let mut actions = Vec::new();
     ui.heading("Outliner");
-    ui.label(format!("{} brushes", scene.brush_count()));
+    ui.label(counted(scene.brush_count(), "brush", "brushes"));
     ui.separator();
     let snapshot = scene.brushes.clone();
     egui::ScrollArea::vertical()

@@ -214,9 +214,9 @@ pub fn offer_ui(ctx: &eframe::egui::Context, offer: &Recovered) -> Option<bool> 
     egui::Modal::new(egui::Id::unique("sinew recover")).show(ctx, |ui| {
         ui.heading("Recover unsaved work?");
         ui.label(format!(
-            "sinew did not quit cleanly last time. An autosave of {} ({} brushes) was found.",
+            "sinew did not quit cleanly last time. An autosave of {} ({}) was found.",
             offer.name(),
-            offer.scene.brush_count()
+            crate::counted::counted(offer.scene.brush_count(), "brush", "brushes")
         ));
         ui.label("Recover opens it as an unsaved project; Discard deletes the autosave.");
         ui.horizontal(|ui| {

@@ -11,9 +11,20 @@ use sinew_core::scene::Scene;
 pub fn backend_text() -> String {
     let threads = std::thread::available_parallelism().map_or(1, usize::from);
     format!(
-        "CPU, {threads} thread{}",
-        if threads == 1 { "" } else { "s" }
+        "CPU, {}",
+        crate::counted::counted(threads, "thread", "threads")
     )
+}
+
+/// A message of the bar (a warning, an error, a notice) in `color`: cut to the width left with
+/// an ellipsis, the whole of it shown on hover, so a long error cannot push the bar past the
+/// window.
+fn message(ui: &mut egui::Ui, text: impl Into<String>, color: Option<egui::Color32>) {
+    let mut text = egui::RichText::new(text.into());
+    if let Some(color) = color {
+        text = text.color(color);
+    }
+    ui.add(egui::Label::new(text).truncate());
 }
 
 /// Draws the status bar; `scene` is the project's, whose deformer panel numbers the fold
@@ -46,7 +57,7 @@ pub fn status_bar_ui(
                 }
                 if let Some(warning) = super::overlays::fold::warning(&shown.overlay.folds, scene) {
                     ui.separator();
-                    ui.colored_label(ui.visuals().warn_fg_color, warning);
+                    message(ui, warning, Some(ui.visuals().warn_fg_color));
                 }
             }
             None => {
@@ -63,11 +74,11 @@ pub fn status_bar_ui(
         }
         if let Some(failure) = viewport.gpu_failure() {
             ui.separator();
-            ui.colored_label(ui.visuals().warn_fg_color, failure);
+            message(ui, failure, Some(ui.visuals().warn_fg_color));
         }
         if let Some(error) = viewport.error() {
             ui.separator();
-            ui.colored_label(ui.visuals().error_fg_color, error);
+            message(ui, error, Some(ui.visuals().error_fg_color));
         }
         if let Some(playing) = super::timeline::status(state) {
             ui.separator();
@@ -75,7 +86,7 @@ pub fn status_bar_ui(
         }
         if let Some(notice) = &state.notice {
             ui.separator();
-            ui.label(notice);
+            message(ui, notice.as_str(), None);
         }
     });
 }

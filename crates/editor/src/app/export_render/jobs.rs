@@ -183,8 +183,9 @@ fn mesh(
     );
     if skinned {
         what += &format!(
-            ", {} joints, {} animations",
-            exported.joints, exported.animations
+            ", {}, {}",
+            crate::counted::counted(exported.joints, "joint", "joints"),
+            crate::counted::counted(exported.animations, "animation", "animations")
         );
     }
     Ok(what + ")")

@@ -17,6 +17,7 @@ use super::overlays::{Projection, world_bounds};
 use super::rig::bones::{self, Highlight};
 use super::rig::skeleton::{self, Space};
 use super::viewport::fit_width;
+use crate::counted::counted;
 use eframe::egui::{self, Color32};
 use fitting::{FitControls, SCALE_RANGE, UpAxis};
 use mapping::JointMapping;
@@ -133,8 +134,8 @@ impl Fitting {
                 check::check(&trial).map_err(|e| e.to_string())?;
                 *scene = trial;
                 Ok(format!(
-                    "merged {} clips of {name} into deformers[{index}]",
-                    report.clips.len()
+                    "merged {} of {name} into deformers[{index}]",
+                    counted(report.clips.len(), "clip", "clips")
                 ))
             }
             None => {
@@ -337,15 +338,15 @@ impl ImportSkeleton {
 fn window_ui(ui: &mut egui::Ui, fitting: &mut Fitting) -> Option<bool> {
     let skin = &fitting.imported.skin;
     ui.label(format!(
-        "{}: {} joints, {} clips",
+        "{}: {}, {}",
         file_name(&fitting.path),
-        skin.joints.len(),
-        skin.clips.len()
+        counted(skin.joints.len(), "joint", "joints"),
+        counted(skin.clips.len(), "clip", "clips")
     ));
     if !fitting.imported.warnings.is_empty() {
         ui.label(format!(
-            "{} warnings (see docs/gltf.md): {}",
-            fitting.imported.warnings.len(),
+            "{} (see docs/gltf.md): {}",
+            counted(fitting.imported.warnings.len(), "warning", "warnings"),
             fitting.imported.warnings[0]
         ));
     }

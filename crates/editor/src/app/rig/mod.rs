@@ -25,6 +25,7 @@ use super::pick::{PickPurpose, PickRequest, pick_now, pixel_at};
 use super::transform::math::View;
 use super::transform::{Outcome, Tool};
 use super::viewport::fit_width;
+use crate::counted::counted;
 use bones::Highlight;
 use eframe::egui::{self, Key, Modifiers};
 use glam::Vec2;
@@ -228,9 +229,9 @@ impl Rig {
         state.rig_mode = next;
         if let Some((_, skin)) = next.skin().and_then(|id| skeleton::skin(scene, id)) {
             state.notice = Some(format!(
-                "{}: {} joints (Tab: edit mode, Ctrl+Tab: pose mode)",
+                "{}: {} (Tab: edit mode, Ctrl+Tab: pose mode)",
                 next.label(),
-                skin.joints.len()
+                counted(skin.joints.len(), "joint", "joints")
             ));
         } else {
             state.notice = None;

@@ -8,6 +8,7 @@ use super::RigMode;
 use super::skeleton;
 use super::weights::{Status, Weights};
 use crate::app::editor_state::EditorState;
+use crate::counted::counted;
 use eframe::egui;
 use sinew_core::id::{DeformerId, JointId};
 use sinew_core::rig::{MAX_WEIGHT_RESOLUTION, MIN_WEIGHT_RESOLUTION};
@@ -63,8 +64,8 @@ pub fn skeleton_panel_ui(
     let joints: Vec<(JointId, String)> =
         skin.joints.iter().map(|j| (j.id, j.name.clone())).collect();
     ui.strong(format!(
-        "Skeleton: {} joints ({})",
-        joints.len(),
+        "Skeleton: {} ({})",
+        counted(joints.len(), "joint", "joints"),
         state.rig_mode.label()
     ));
     let mut only = state.selected_joints.iter();
