@@ -480,3 +480,20 @@ fn frame_selected_frames_every_selected_brush() {
     );
     assert!(both.distance > head.distance, "the view holds both");
 }
+
+#[test]
+fn a_long_notice_is_cut_to_the_status_bar_with_an_ellipsis() {
+    let mut h = snapshot_harness();
+    let long = format!("a long notice:{}", " and more".repeat(60));
+    h.state_mut().state_mut().notice = Some(long.clone());
+    h.run();
+    let window = h.ctx.content_rect();
+    let label = h.get_by_label_contains("a long notice:");
+    assert!(
+        label.rect().max.x <= window.max.x + 1.0,
+        "the notice ends at x = {} in a window {} wide",
+        label.rect().max.x,
+        window.width()
+    );
+    snapshot(&mut h, "long_notice");
+}
