@@ -115,7 +115,7 @@ pub enum BbwError {
     /// done).
     #[error(
         "solving the weights of {joints} joints over {} grid nodes needs more than {} units \
-         of work, more than the weight budget of {} (about 10 s); lower the skin's \
+         of work, more than the weight budget of {} (about 7 s); lower the skin's \
          weights.resolution (now {resolution}) or use fewer joints",
         count(*.active_nodes as u64), count(*.work), count(*.limit)
     )]
@@ -131,13 +131,41 @@ pub enum BbwError {
         /// The grid resolution asked for.
         resolution: u32,
     },
+    /// The computation's memory would pass [`MAX_SOLVE_BYTES`] (estimated before the first
+    /// solve from the active nodes, [`solve_bytes`]).
+    #[error(
+        "solving the weights over {} grid nodes would take about {} MB at once, more than the \
+         weight memory budget of {} MB; lower the skin's weights.resolution (now {resolution})",
+        count(*.active_nodes as u64), .bytes >> 20, MAX_SOLVE_BYTES >> 20
+    )]
+    SolveMemoryTooLarge {
+        /// Active grid nodes.
+        active_nodes: usize,
+        /// The estimated peak ([`solve_bytes`]).
+        bytes: u64,
+        /// The grid resolution asked for.
+        resolution: u32,
+    },
+}
+
+/// Most memory one weight computation may hold at once, estimated by [`solve_bytes`] before the
+/// first solve: 300 MB, so a 16 × 16 render with weights stays within the 320 MB budget
+/// (`docs/limits.md`).
+pub const MAX_SOLVE_BYTES: u64 = 300 << 20;
+
+/// Estimated peak memory of a weight computation over `active_nodes` unknowns: 245 bytes ×
+/// `active_nodes^(4/3)`, the growth of a nested-dissection Cholesky factor on a 3D grid, fitted
+/// to the peaks measured for the arm (126 MB at 19 458 nodes, 343 MB at 40 769).
+pub fn solve_bytes(active_nodes: usize) -> u64 {
+    (245.0 * (active_nodes as f64).powf(4.0 / 3.0)) as u64
 }
 
 /// Most work one weight computation's solves may do, in the units of [`factorization_work`]
 /// summed over its sparse Cholesky factorizations (one per active-set iteration of each bone).
-/// Measured here (2 shared cores, loaded) at about 6·10⁻¹⁰ s a unit, so this is about 10 s:
-/// see `docs/limits.md`.
-pub const MAX_SOLVE_WORK: u64 = 16_000_000_000;
+/// Measured here at about 6·10⁻¹⁰ s a unit, so this is about 6.6 s: with the grid before it
+/// (about 3 s for the arm at resolution 128) a refused computation stops within 10 s. See
+/// `docs/limits.md`.
+pub const MAX_SOLVE_WORK: u64 = 11_000_000_000;
 
 /// Work of one sparse Cholesky factorization of `unknowns` nodes: `unknowns²`, as nested
 /// dissection of a 3D grid costs. The time per unit held at 6.0 to 6.3·10⁻¹⁰ s for the arm
@@ -174,6 +202,14 @@ impl SolveMeter {
         };
         let bones = if joints > 1 { joints as u64 } else { 0 };
         meter.check(bones.saturating_mul(factorization_work(active_nodes)))?;
+        let bytes = solve_bytes(active_nodes);
+        if bones > 0 && bytes > MAX_SOLVE_BYTES {
+            return Err(BbwError::SolveMemoryTooLarge {
+                active_nodes,
+                bytes,
+                resolution,
+            });
+        }
         Ok(meter)
     }
 

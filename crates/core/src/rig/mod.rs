@@ -46,8 +46,8 @@ mod settings;
 
 pub use animation::{Clip, Interpolation, MAX_TRACK_KEYS, Track};
 pub use bbw::{
-    BbwError, BbwReport, BbwSettings, BbwSolution, MAX_SOLVE_WORK, bounded_biharmonic_weights,
-    factorization_work, solve_bbw, solve_bbw_cancellable,
+    BbwError, BbwReport, BbwSettings, BbwSolution, MAX_SOLVE_BYTES, MAX_SOLVE_WORK,
+    bounded_biharmonic_weights, factorization_work, solve_bbw, solve_bbw_cancellable, solve_bytes,
 };
 pub use cache::{cache_path, default_cache_dir};
 pub use error::RigError;

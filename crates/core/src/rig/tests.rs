@@ -291,6 +291,41 @@ fn a_solve_over_its_work_budget_is_refused_naming_the_resolution() {
     );
 }
 
+/// A grid whose solve would hold more than the memory budget is refused after the grid is
+/// sampled, before any factorization, naming the resolution; the estimate reproduces the
+/// peaks it was fitted to.
+#[test]
+fn a_weight_solve_over_its_memory_budget_is_refused_before_solving() {
+    let (program, skin) = arm();
+    // At 112 the three bones' first factorizations are within the work budget, their memory
+    // not.
+    let fine = BbwSettings {
+        resolution: 112,
+        ..settings(true)
+    };
+    let mut calls = 0;
+    let err = solve_bbw(&program, &skin, &fine, &mut |_| calls += 1).unwrap_err();
+    let BbwError::SolveMemoryTooLarge { bytes, .. } = err else {
+        panic!("{err}");
+    };
+    assert!(bytes > MAX_SOLVE_BYTES, "{bytes}");
+    assert!(
+        err.to_string().contains("weights.resolution (now 112)"),
+        "{err}"
+    );
+    assert_eq!(
+        calls, 1,
+        "refused after the grid, before the first bone's solve"
+    );
+    // The default resolution is far under it.
+    solve_bbw(&program, &skin, &settings(true), &mut |_| {}).expect("a coarse grid solves");
+    // The measured peaks of the scene arm (docs/limits.md) within 5 %.
+    for (nodes, mb) in [(19_458, 126.0), (40_769, 343.0)] {
+        let estimate = (solve_bytes(nodes) >> 20) as f64;
+        assert!((estimate / mb - 1.0).abs() < 0.05, "{nodes}: {estimate} MB");
+    }
+}
+
 /// The largest weight grid of a shape of 300 brushes samples past the build budget, and is
 /// refused (before the grid is allocated), naming the resolution.
 #[test]
