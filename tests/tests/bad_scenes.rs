@@ -85,7 +85,9 @@ fn nesting_past_the_parser_limit_is_an_error_not_a_crash() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.starts_with("deeper.ron:1:") && msg.contains("recursion limit"),
+        msg.starts_with("deeper.ron:1:")
+            && msg.contains("nests deeper than a file may (320 parser levels")
+            && !msg.contains("serde_stacker"),
         "{msg}"
     );
 }

@@ -98,6 +98,11 @@ fn utf8_text(data: Vec<u8>, file: &str) -> Result<String, SceneError> {
     })
 }
 
+/// Most nested values the scene parser follows: deep enough for [`crate::ir::MAX_STACK_DEPTH`]
+/// nested groups (about seven parser levels each), shallow enough that a hostile file cannot
+/// overflow the stack.
+const RECURSION_LIMIT: usize = 320;
+
 impl Scene {
     /// Parses and validates scene text; `file` names the source in errors. A leading
     /// byte-order mark (which some Windows editors write) is skipped.
@@ -108,11 +113,17 @@ impl Scene {
             line: e.span.start.line,
             column: e.span.start.col,
             path,
-            message: e.code.to_string(),
+            message: match e.code {
+                // ron's own text advises a crate to the programmer; say what the file does.
+                ron::Error::ExceededRecursionLimit => format!(
+                    "the scene nests deeper than a file may ({RECURSION_LIMIT} parser levels; \
+                     groups may nest at most {} deep)",
+                    crate::ir::MAX_STACK_DEPTH
+                ),
+                code => code.to_string(),
+            },
         };
-        // Deep enough for MAX_STACK_DEPTH nested groups (about seven parser levels each), shallow
-        // enough that a hostile file cannot overflow the stack.
-        let options = ron::Options::default().with_recursion_limit(320);
+        let options = ron::Options::default().with_recursion_limit(RECURSION_LIMIT);
         let mut de = ron::Deserializer::from_str_with_options(text, &options)
             .map_err(|e| syntax(e, String::new()))?;
         let scene = match serde_path_to_error::deserialize::<_, Scene>(&mut de) {
