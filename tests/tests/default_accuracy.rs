@@ -10,12 +10,9 @@
 //! steps of 1e-3 of the scene size), far below the bar.
 //!
 //! Cost bar: issue 16 asks that the mean S evaluations per pixel rise by at most 20 % over the
-//! tracers without refinement. That is **not met yet** on the deformed scenes (+22 to +24 %;
-//! `undeformed` +8 to +17 %), so this test holds them to [`COST_BAR`] = 1.25 until it is. And
-//! plain `nlst` on the 1080° box has a p99 of 7.2e-4 (its integrator's drift at the default
-//! tolerance; `nlst-plus` meets 5e-4), held to 1e-3 there. The `BEFORE_*` constants are the means
-//! without refinement, measured at commit 81f2501 (the last one without it) by this very test's
-//! renders; `docs/nlst.md` lists them with the new ones.
+//! tracers without refinement ([`COST_BAR`]). The `BEFORE_*` constants are the means without
+//! refinement, measured at commit 81f2501 (the last one without it) by this very test's renders;
+//! `docs/nlst.md` lists them with the new ones.
 
 use glam::{Mat3, Vec3};
 use sinew_core::image::metrics::accuracy_against;
@@ -47,13 +44,12 @@ fn evals(r: &MethodRender) -> f64 {
     r.render.stats("", 0.0).sdf_evals_per_pixel_mean
 }
 
-/// The cost bar this test holds (issue 16 asks 1.2; see the module doc).
-const COST_BAR: f64 = 1.25;
+/// The most the mean S evaluations per pixel may rise over the tracers without refinement.
+const COST_BAR: f64 = 1.2;
 
-/// `nlst` and `nlst-plus` against the ground truth: mismatch within the bar, p99 within
-/// `nlst_p99` for `nlst` and 5e-4 for `nlst-plus`, and the mean S evaluations within
-/// [`COST_BAR`] × `before` (nlst, nlst-plus).
-fn check_deformed(name: &str, scene: &Scene, before: (f64, f64), nlst_p99: f64) {
+/// `nlst` and `nlst-plus` against the ground truth: mismatch and p99 within the bar, and the mean
+/// S evaluations within [`COST_BAR`] × `before` (nlst, nlst-plus).
+fn check_deformed(name: &str, scene: &Scene, before: (f64, f64)) {
     let diagonal = scene.compile().unwrap().bounds.size().length() as f64;
     let truth = run(scene, Method::GroundTruth);
     let hits = truth.render.depth.iter().filter(|d| d.is_finite()).count();
@@ -62,9 +58,9 @@ fn check_deformed(name: &str, scene: &Scene, before: (f64, f64), nlst_p99: f64) 
         "{name}: the ground truth sees only {hits} hits"
     );
     let mut failures = Vec::new();
-    for (method, before, p99_bar) in [
-        (Method::Nlst(NlstSettings::default()), before.0, nlst_p99),
-        (Method::Nlst(NlstSettings::plus()), before.1, 5e-4),
+    for (method, before) in [
+        (Method::Nlst(NlstSettings::default()), before.0),
+        (Method::Nlst(NlstSettings::plus()), before.1),
     ] {
         let r = run(scene, method);
         let score = accuracy_against(diagonal, &r.render, &truth.render);
@@ -84,9 +80,9 @@ fn check_deformed(name: &str, scene: &Scene, before: (f64, f64), nlst_p99: f64) 
                 score.mismatch_pct
             ));
         }
-        if score.depth_p99_rel > p99_bar {
+        if score.depth_p99_rel > 5e-4 {
             failures.push(format!(
-                "{}: p99 depth error {:.2e} of the diagonal (limit {p99_bar:.0e})",
+                "{}: p99 depth error {:.2e} of the diagonal (limit 5e-4)",
                 method.name(),
                 score.depth_p99_rel
             ));
@@ -109,7 +105,7 @@ fn twisted_box_720_at_default_settings() {
         BAR,
         "Twist(Twist(origin: (0.0, 0.0, 0.0), axis: (1.0, 0.0, 0.0), rate: 3.1415927))",
     );
-    check_deformed("box 720°", &s, BEFORE_BOX_720, 5e-4);
+    check_deformed("box 720°", &s, BEFORE_BOX_720);
 }
 
 #[test]
@@ -118,7 +114,7 @@ fn twisted_box_1080_at_default_settings() {
         BAR,
         "Twist(Twist(origin: (0.0, 0.0, 0.0), axis: (1.0, 0.0, 0.0), rate: 4.712389))",
     );
-    check_deformed("box 1080°", &s, BEFORE_BOX_1080, 1e-3);
+    check_deformed("box 1080°", &s, BEFORE_BOX_1080);
 }
 
 #[test]
@@ -129,7 +125,7 @@ fn twisted_capsules_at_default_settings() {
          Brush(shape: Capsule(a: (-1.5, 0.0, -0.25), b: (1.5, 0.0, -0.25), radius: 0.12), op: Union)",
         "Twist(Twist(origin: (0.0, 0.0, 0.0), axis: (1.0, 0.0, 0.0), rate: 1.5707964))",
     );
-    check_deformed("capsules 360°", &s, BEFORE_CAPSULES, 5e-4);
+    check_deformed("capsules 360°", &s, BEFORE_CAPSULES);
 }
 
 #[test]
@@ -138,11 +134,11 @@ fn kelvinlet_grabbed_sphere_at_default_settings() {
         "Brush(shape: Sphere(radius: 1.0))",
         "Kelvinlet(Kelvinlet(centre: (0.6, 0.6, 0.3), brush: Grab(displacement: (0.4, 0.7, 0.3)), radius: 0.6, poisson_ratio: 0.4))",
     );
-    check_deformed("grabbed sphere", &s, BEFORE_GRAB, 5e-4);
+    check_deformed("grabbed sphere", &s, BEFORE_GRAB);
 }
 
 /// `undeformed` against closed-form depth: mismatch and p99 (of the bounds diagonal) within the
-/// bar, and the mean S evaluations within 1.2 × `before` (met by `undeformed`).
+/// bar, and the mean S evaluations within [`COST_BAR`] × `before`.
 fn check_undeformed(
     name: &str,
     brushes: &str,
@@ -176,7 +172,8 @@ fn check_undeformed(
     let failures = [
         (pct > 0.1).then(|| format!("hit/miss differs on {pct:.3} % of pixels (limit 0.1 %)")),
         (p99 > 5e-4).then(|| format!("p99 depth error {p99:.2e} of the diagonal (limit 5e-4)")),
-        (e > 1.2 * before).then(|| format!("{e:.3} S evals/pixel, more than 1.2 × {before:.3}")),
+        (e > COST_BAR * before)
+            .then(|| format!("{e:.3} S evals/pixel, more than {COST_BAR} × {before:.3}")),
     ];
     let failures: Vec<String> = failures.into_iter().flatten().collect();
     assert!(failures.is_empty(), "{name}: {}", failures.join("; "));

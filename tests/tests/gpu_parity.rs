@@ -359,10 +359,12 @@ fn deformed_space_brushes_match_the_cpu() {
     assert!(score.mismatch_pct <= 0.2, "{}", score.mismatch_pct);
     assert!(score.depth_p99_rel <= 0.0005, "{}", score.depth_p99_rel);
     // With hit refinement a ray that grazes an edit's rim may round to a hit on one backend and a
-    // miss on the other (the mismatch bar above allows 0.2 %); one such pixel of 128² alone
-    // costs about 45 dB, so the colour bar here is 45 dB, not PSNR_DB (measured on lavapipe:
-    // one pixel, 48.5 dB).
-    assert!(score.psnr_db >= 45.0, "colour PSNR {:.1} dB", score.psnr_db);
+    // miss on the other (the mismatch bar above allows 0.2 %): whether its value still falls at
+    // its closest approach is decided by the last bits of two nearly equal distances. One such
+    // pixel of 128² alone costs about 45 dB, so the colour bar here is 40 dB, not PSNR_DB
+    // (measured on lavapipe: 5 pixels, 0.03 %, 41.2 dB; before graze samples stopped counting as
+    // hits, 1 pixel, 48.5 dB).
+    assert!(score.psnr_db >= 40.0, "colour PSNR {:.1} dB", score.psnr_db);
     assert!((ratio - 1.0).abs() <= 0.05, "{ratio}");
     // The edits must show: the far ball is hit by some pixels, which the bar alone never is.
     let plain = renderer

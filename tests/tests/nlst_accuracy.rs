@@ -82,20 +82,15 @@ fn check_scene(name: &str) {
 /// against the same ground truth (which does not depend on them): hit/miss disagreement on at
 /// most 0.1 % of pixels and a p99 depth error of at most 0.05 % of the diagonal, for `nlst` and
 /// `nlst-plus`. The held-out-style scenes of the same bar are in `default_accuracy.rs`.
-///
-/// **Not met yet** on two of the five scenes, which this test holds to what they reach
-/// ([`default_bar`]): on creature-grab 18 (nlst) and 19 (nlst-plus) of 16384 pixels disagree on
-/// hit or miss (the bar allows 16), and on arm-skin plain nlst's p99 is 5.2e-4 (nlst-plus: 2.0e-4).
 fn check_default_settings(name: &str, truth: &MethodRender) {
-    let (mismatch_bar, nlst_p99_bar) = default_bar(name);
     let mut scene = load(name);
     let defaults = sinew_core::scene::RenderSettings::default();
     scene.render.hit_threshold = defaults.hit_threshold;
     scene.render.max_iterations = defaults.max_iterations;
     let mut failures = Vec::new();
-    for (method, p99_bar) in [
-        (Method::Nlst(NlstSettings::default()), nlst_p99_bar),
-        (Method::Nlst(NlstSettings::plus()), 5e-4),
+    for method in [
+        Method::Nlst(NlstSettings::default()),
+        Method::Nlst(NlstSettings::plus()),
     ] {
         let r = run(&scene, name, method);
         let (mismatch, p99) = compare(&scene, &r, truth);
@@ -107,17 +102,16 @@ fn check_default_settings(name: &str, truth: &MethodRender) {
             r.render.stats("", 0.0).sdf_evals_per_pixel_mean,
             r.fold_over_pixels
         );
-        if mismatch > mismatch_bar {
+        if mismatch > 0.001 {
             failures.push(format!(
-                "{}: hit/miss differs on {:.3} % of pixels (limit {} %)",
+                "{}: hit/miss differs on {:.3} % of pixels (limit 0.1 %)",
                 method.name(),
                 mismatch * 100.0,
-                mismatch_bar * 100.0
             ));
         }
-        if p99 > p99_bar {
+        if p99 > 5e-4 {
             failures.push(format!(
-                "{}: p99 depth error {p99:.2e} of the diagonal (limit {p99_bar:.0e})",
+                "{}: p99 depth error {p99:.2e} of the diagonal (limit 5e-4)",
                 method.name()
             ));
         }
@@ -127,17 +121,6 @@ fn check_default_settings(name: &str, truth: &MethodRender) {
         "{name} at the default settings: {}",
         failures.join("; ")
     );
-}
-
-/// The default-settings bar [`check_default_settings`] holds `name` to: the hit/miss mismatch (a
-/// fraction of pixels, for both methods) and plain nlst's p99 depth error (nlst-plus: 5e-4).
-/// Issue 16 asks 0.001 and 5e-4; the two scenes that miss it are held where they are.
-fn default_bar(name: &str) -> (f64, f64) {
-    match name {
-        "creature-grab" => (0.0012, 5e-4),
-        "arm-skin" => (0.001, 6e-4),
-        _ => (0.001, 5e-4),
-    }
 }
 
 #[test]

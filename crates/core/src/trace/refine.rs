@@ -11,22 +11,27 @@
 //!   thus passes the safe one by at most 2ε, so only a feature thinner than that along the path
 //!   can be stepped over.
 //! - **Hit.** A sample with d ≥ 0 whose predicted crossing d/g lies within τ = [`REFINE_TOLERANCE`]
-//!   · ε (or d ≤ τ with no falling slope) is the hit, moved on by d/g (the secant's prediction; a
-//!   first sample with d < 0, the eye inside, is a hit where it is). τ is on depth t: along a
-//!   curve the callers scale it by min(1, |v|), since σ advances t by dσ/|v|.
-//! - **Crossed.** A sample with d < 0 after a step brackets the crossing between the step's start
+//!   · ε is the hit, moved on by d/g (the secant's prediction). A sample with d < 0 after a step,
+//!   within τ of the surface (|d| ≤ τ), is the hit too, moved back by d/g to where the secant
+//!   between it and the step's start crosses (an interpolation inside the bracket, so no solve is
+//!   needed). A first sample with d ≤ τ (the ray starts on or inside the shape) is a hit where it
+//!   is. τ is on depth t: along a curve the callers scale it by min(1, |v|), since σ advances t by
+//!   dσ/|v|.
+//! - **Crossed.** A sample with d < −τ after a step brackets the crossing between the step's start
 //!   (d > 0) and here: the Illinois variant of regula falsi on the path length σ of that step,
 //!   re-integrated from the step start each time, until a sample has |d| ≤ τ (the hit) or the
 //!   bracket is τ wide (the hit is then its outside end), at most [`MAX_REFINE_STEPS`] evaluations.
-//! - **Graze.** A ray that comes within ε of the surface without crossing it keeps stepping (by at
-//!   least ε) and leaves again: a miss, unless it crosses something farther on.
+//! - **Graze.** A sample whose value did not fall over the last step is moving away from the
+//!   surface, however close it came: it is never the hit. A ray that comes within ε of the surface
+//!   without crossing it keeps stepping (by at least ε) and leaves again: a miss, unless it
+//!   crosses something farther on.
 //!
 //! So a hit's depth lies within about τ of a sign change of f, not short of it by up to ε / cos θ.
 //! The GPU kernels (`crates/gpu/src/render/nlst.wgsl`) mirror these rules operation for operation.
 //! Measured cost and accuracy: `docs/nlst.md`, "Hit refinement".
 
 /// The refinement's tolerance τ as a fraction of the hit distance ε.
-pub const REFINE_TOLERANCE: f32 = 1.0 / 8.0;
+pub const REFINE_TOLERANCE: f32 = 1.0 / 4.0;
 
 /// How far past the safe step (in hit distances) a secant step may aim.
 pub const SECANT_REACH: f32 = 2.0;
@@ -48,14 +53,19 @@ pub fn step_length(d: f32, prev: Option<(f32, f32)>, near: f32, scaled: f32) -> 
     if d < near { d + near } else { scaled }
 }
 
-/// How far the surface is predicted to lie ahead of a sample with safe step `d` ≥ 0, when that is
-/// within `tol` (the sample is then the hit, and the prediction is added to its depth): `d / g`
-/// with the secant slope g from `prev` (as in [`step_length`]), or 0 when `d ≤ tol` and there is
-/// no falling slope.
+/// Whether a sample with safe step `d` is the hit, and if so how far the surface is predicted to
+/// lie ahead of it (the prediction is added to its depth; negative when the sample is past the
+/// surface), with the secant slope g from `prev` (as in [`step_length`]):
+/// - `d ≥ 0` with a falling value: the hit when the predicted crossing `d / g` lies within `tol`;
+/// - `d < 0` after a step (the value fell across the surface): the hit when `|d| ≤ tol`, at the
+///   secant's crossing `d / g` back inside the step;
+/// - the first sample (no `prev`): the hit where it is when `d ≤ tol`, inside included;
+/// - a value that did not fall (a graze moving away): never the hit.
 pub fn remaining(d: f32, prev: Option<(f32, f32)>, tol: f32) -> Option<f32> {
     match slope(d, prev) {
+        Some(g) if d < 0.0 => (-d <= tol).then(|| d / g),
         Some(g) => (d <= tol * g).then(|| d / g),
-        None => (d <= tol).then_some(0.0),
+        None => (prev.is_none() && d <= tol).then_some(0.0),
     }
 }
 

@@ -65,19 +65,18 @@ pub fn sphere_trace(
             continue;
         }
         let prev_step = prev.map(|(tp, dp)| (dp, t - tp));
-        if d < 0.0 {
-            // Past the surface after a step: bracket the crossing within that step. A first
-            // sample inside (the eye sits in the shape) is a hit where it is.
-            if let Some((t_prev, d_prev)) = prev {
-                let b = Bracket::new(d_prev, t - t_prev, d);
-                t = t_prev + b.next();
-                bracket = Some((t_prev, b));
-                continue;
-            }
-            return hit(t);
-        }
         if let Some(rest) = remaining(d, prev_step, tol) {
             return hit(t + rest);
+        }
+        if d < 0.0
+            && let Some((t_prev, d_prev)) = prev
+        {
+            // Past the surface after a step, by more than τ: bracket the crossing within that
+            // step. (A first sample inside is a hit, above.)
+            let b = Bracket::new(d_prev, t - t_prev, d);
+            t = t_prev + b.next();
+            bracket = Some((t_prev, b));
+            continue;
         }
         let step = step_length(d, prev_step, near, d);
         prev = Some((t, d));

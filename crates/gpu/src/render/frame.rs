@@ -219,7 +219,7 @@ impl Frame {
                 size,
             ],
             integrator: [
-                nlst.rk_tolerance,
+                nlst.rk_tolerance_at(settings.hit_threshold),
                 nlst.euler_below * base.bounds.size().length(),
                 step_scale,
                 shade_lipschitz,

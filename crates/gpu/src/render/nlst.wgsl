@@ -308,19 +308,25 @@ fn step_length(d: f32, d_prev: f32, sigma: f32, have_prev: bool, near: f32, scal
     return scaled;
 }
 
-// `refine::remaining`; negative where the sample is not the hit.
-fn remaining(d: f32, d_prev: f32, sigma: f32, have_prev: bool, tol: f32) -> f32 {
+// `refine::remaining`: (1, the correction to the depth) where the sample is the hit, else 0.
+fn remaining(d: f32, d_prev: f32, sigma: f32, have_prev: bool, tol: f32) -> vec2<f32> {
     let g = refine_slope(d, d_prev, sigma, have_prev);
     if g > 0.0 {
-        if d <= tol * g {
-            return d / g;
+        if d < 0.0 {
+            if -d <= tol {
+                return vec2<f32>(1.0, d / g);
+            }
+            return vec2<f32>(0.0);
         }
-        return -1.0;
+        if d <= tol * g {
+            return vec2<f32>(1.0, d / g);
+        }
+        return vec2<f32>(0.0);
     }
-    if d <= tol {
-        return 0.0;
+    if !have_prev && d <= tol {
+        return vec2<f32>(1.0, 0.0);
     }
-    return -1.0;
+    return vec2<f32>(0.0);
 }
 
 // `refine::Bracket`.
@@ -464,21 +470,6 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
             sigma_here = bracket_next(br);
             sigma = sigma_here;
             step = crossed;
-        } else if d < 0.0 {
-            // Past the surface after a step: bracket the crossing in σ of that step. A first
-            // sample inside is a hit where it is.
-            if !have_prev {
-                out.termination = TERM_HIT;
-                return out;
-            }
-            br = Bracket(0.0, from_d, covered, d, 0, 0u);
-            sigma_here = bracket_next(br);
-            in_bracket = true;
-            crossed = covered;
-            xa = from_x;
-            ta = from_t;
-            sigma = sigma_here;
-            step = crossed;
         } else {
             if !have_k1 {
                 out.deformer_evals += 1u;
@@ -490,27 +481,41 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
                 tol_s = tol * min(1.0 / k1.dt, 1.0);
             }
             let rest = remaining(d, from_d, covered, have_prev, tol_s);
-            if rest >= 0.0 {
-                // The hit, moved on to the secant's predicted crossing.
+            if rest.x > 0.0 {
+                // The hit, moved to the secant's predicted crossing (a first sample inside:
+                // where it is).
                 if have_k1 {
-                    out.x_hat = x + k1.u * rest;
-                    out.t = t + k1.dt * rest;
+                    out.x_hat = x + k1.u * rest.y;
+                    out.t = t + k1.dt * rest.y;
                 }
                 out.termination = TERM_HIT;
                 return out;
             }
-            if !have_k1 {
-                out.termination = TERM_FOLD_OVER;
-                out.x_hat = x;
-                return out;
+            if d < 0.0 {
+                // Past the surface after a step, by more than τ: bracket the crossing in σ of
+                // that step.
+                br = Bracket(0.0, from_d, covered, d, 0, 0u);
+                sigma_here = bracket_next(br);
+                in_bracket = true;
+                crossed = covered;
+                xa = from_x;
+                ta = from_t;
+                sigma = sigma_here;
+                step = crossed;
+            } else {
+                if !have_k1 {
+                    out.termination = TERM_FOLD_OVER;
+                    out.x_hat = x;
+                    return out;
+                }
+                sigma = step_length(d, from_d, covered, have_prev, near, step_scale * d);
+                step = sigma;
+                from_x = x;
+                from_t = t;
+                from_k = k1;
+                from_limit = t + t_cap(value);
+                from_d = d;
             }
-            sigma = step_length(d, from_d, covered, have_prev, near, step_scale * d);
-            step = sigma;
-            from_x = x;
-            from_t = t;
-            from_k = k1;
-            from_limit = t + t_cap(value);
-            from_d = d;
         }
         // `integrate` from the step start over σ ∈ [0, sigma].
         x = from_x;
@@ -760,20 +765,17 @@ fn trace_edits_gap(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32) 
             t = base + bracket_next(br);
             continue;
         }
-        if d < 0.0 {
-            if have_prev {
-                br = Bracket(0.0, d_prev, t - t_prev, d, 0, 0u);
-                base = t_prev;
-                t = t_prev + bracket_next(br);
-                in_bracket = true;
-                continue;
-            }
-            return Trace(t, p, TERM_HIT, i + 1u, 0u);
-        }
         let rest = remaining(d, d_prev, t - t_prev, have_prev, tol);
-        if rest >= 0.0 {
-            let th = t + rest;
+        if rest.x > 0.0 {
+            let th = t + rest.y;
             return Trace(th, origin + dir * th, TERM_HIT, i + 1u, 0u);
+        }
+        if d < 0.0 {
+            br = Bracket(0.0, d_prev, t - t_prev, d, 0, 0u);
+            base = t_prev;
+            t = t_prev + bracket_next(br);
+            in_bracket = true;
+            continue;
         }
         let step = step_length(d, d_prev, t - t_prev, have_prev, near, d);
         t_prev = t;
@@ -943,20 +945,17 @@ fn trace_undeformed(@builtin(global_invocation_id) id: vec3<u32>) {
                     continue;
                 }
             }
-        } else if d < 0.0 {
-            if have_prev {
+        } else {
+            let rest = remaining(d, d_prev, t - t_prev, have_prev, tol);
+            if rest.x > 0.0 {
+                hit = true;
+                t_hit = t + rest.y;
+            } else if d < 0.0 {
                 br = Bracket(0.0, d_prev, t - t_prev, d, 0, 0u);
                 base = t_prev;
                 t = t_prev + bracket_next(br);
                 in_bracket = true;
                 continue;
-            }
-            hit = true;
-        } else {
-            let rest = remaining(d, d_prev, t - t_prev, have_prev, tol);
-            if rest >= 0.0 {
-                hit = true;
-                t_hit = t + rest;
             }
         }
         if hit {

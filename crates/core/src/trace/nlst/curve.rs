@@ -379,34 +379,33 @@ fn trace_curve(
             (from, *sigma_here)
         } else {
             let prev_step = prev.map(|(p, sigma)| (p.d, sigma));
-            if d < 0.0 {
-                // Past the surface after a step: bracket the crossing in σ of that step. A first
-                // sample inside is a hit where it is.
-                let Some((from, sigma)) = prev else {
-                    out.termination = Termination::Hit;
-                    return out;
-                };
+            if f_here.is_none() {
+                out.deformer_evals += 1;
+                f_here = velocity(deform, x, dir);
+            }
+            // τ is a tolerance on depth t; σ advances t by dσ/|v|.
+            let tol = f_here.map_or(tol, |k| tol * sigma_per_t(k));
+            if let Some(rest) = remaining(d, prev_step, tol) {
+                // The hit, moved to the secant's predicted crossing (a first sample inside: where
+                // it is).
+                if let Some(k) = f_here {
+                    out.x_hat = x + k.0 * rest;
+                    out.t = t + k.1 * rest;
+                }
+                out.termination = Termination::Hit;
+                return out;
+            }
+            if d < 0.0
+                && let Some((from, sigma)) = prev
+            {
+                // Past the surface after a step, by more than τ: bracket the crossing in σ of
+                // that step.
                 let b = Bracket::new(from.d, sigma, d);
                 let s = b.next();
                 crossed = sigma;
                 bracket = Some((b, s, from.x, from.t));
                 (from, s)
             } else {
-                if f_here.is_none() {
-                    out.deformer_evals += 1;
-                    f_here = velocity(deform, x, dir);
-                }
-                // τ is a tolerance on depth t; σ advances t by dσ/|v|.
-                let tol = f_here.map_or(tol, |k| tol * sigma_per_t(k));
-                if let Some(rest) = remaining(d, prev_step, tol) {
-                    // The hit, moved on to the secant's predicted crossing.
-                    if let Some(k) = f_here {
-                        out.x_hat = x + k.0 * rest;
-                        out.t = t + k.1 * rest;
-                    }
-                    out.termination = Termination::Hit;
-                    return out;
-                }
                 let Some(k1) = f_here else {
                     return folded(out, x);
                 };

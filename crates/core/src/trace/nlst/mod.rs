@@ -43,8 +43,8 @@ pub struct NlstSettings {
 impl Default for NlstSettings {
     fn default() -> Self {
         Self {
-            rk_tolerance: 0.1,
-            euler_below: 2e-3,
+            rk_tolerance: 0.02,
+            euler_below: 5e-4,
             max_substeps: 64,
             newton_start: true,
             drift_correction: false,
@@ -52,7 +52,21 @@ impl Default for NlstSettings {
     }
 }
 
+/// The smallest hit threshold (in pixel footprints) the integrator's tolerance follows: below it,
+/// [`NlstSettings::rk_tolerance_at`] holds the per-sub-step error at `rk_tolerance` × this many
+/// footprints, a few thousandths of a pixel, which no image can show. Without the floor a
+/// threshold of 0.005 asks for errors near f32's resolution of x̂ and the sub-steps shrink
+/// without end (on lavapipe, skinned scenes then ran out of iterations).
+pub const RK_THRESHOLD_FLOOR: f32 = 0.05;
+
 impl NlstSettings {
+    /// The Runge–Kutta tolerance as a fraction of the hit distance at `hit_threshold`: the
+    /// setting, loosened where the threshold is below [`RK_THRESHOLD_FLOOR`]. The CPU and GPU
+    /// tracers both take it from here.
+    pub fn rk_tolerance_at(&self, hit_threshold: f32) -> f32 {
+        self.rk_tolerance * (RK_THRESHOLD_FLOOR / hit_threshold).max(1.0)
+    }
+
     /// The `nlst-plus` variant: drift correction on as well as the Newton start refinement (which
     /// plain `nlst` uses too, since the evaluation shows it pays).
     pub fn plus() -> Self {

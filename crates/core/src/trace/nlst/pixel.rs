@@ -94,10 +94,11 @@ impl<'a> CurvedRays<'a> {
             ..limits
         };
         // The Euler threshold is relative to the scene, so the integrator behaves alike at any
-        // scale.
+        // scale; the Runge–Kutta tolerance has its floor.
         let method = match method {
             CurveMethod::Nlst(mut s) => {
                 s.euler_below *= program.bounds.size().length();
+                s.rk_tolerance = s.rk_tolerance_at(settings.hit_threshold);
                 CurveMethod::Nlst(s)
             }
             other => other,
