@@ -513,17 +513,28 @@ fn antialiased_stills_match_the_cpu() {
     scene.render.width = 48;
     scene.render.height = 48;
     let (method, curve) = (nlst(), CurveOptions::default());
+    // The CPU traces only the edge pixels' samples; the GPU traces them all.
     let cpu = antialiased(
         &scene,
         3,
-        |s| -> Result<_, AnyError> { Ok(render_scene(s, method, &curve, &[], &|_| {})?) },
+        |s, mask| -> Result<_, AnyError> {
+            let control = sinew_core::trace::RenderControl::silent();
+            control.trace_only(mask.cloned());
+            Ok(sinew_core::trace::method::render_scene_controlled(
+                s,
+                method,
+                &curve,
+                &[],
+                &control,
+            )?)
+        },
         |_| false,
     )
     .unwrap();
     let gpu = antialiased(
         &scene,
         3,
-        |s| -> Result<_, AnyError> {
+        |s, _| -> Result<_, AnyError> {
             Ok(renderer
                 .render(s, method, &curve, &[])?
                 .into_method_render(method))

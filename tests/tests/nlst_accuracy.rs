@@ -81,27 +81,37 @@ fn check_scene(name: &str) {
 /// Issue 16's bar at the **default** settings (hit threshold 0.5 footprints, 256 iterations),
 /// against the same ground truth (which does not depend on them): hit/miss disagreement on at
 /// most 0.1 % of pixels and a p99 depth error of at most 0.05 % of the diagonal, for `nlst` and
-/// `nlst-plus`. The held-out-style scenes of the same bar are in `default_accuracy.rs`.
+/// `nlst-plus`, and a mean of S evaluations per pixel at most 1.2 × that of the tracers without
+/// hit refinement ([`before_refinement`]). The held-out-style scenes of the same bar are in
+/// `default_accuracy.rs`.
 fn check_default_settings(name: &str, truth: &MethodRender) {
     let mut scene = load(name);
     let defaults = sinew_core::scene::RenderSettings::default();
     scene.render.hit_threshold = defaults.hit_threshold;
     scene.render.max_iterations = defaults.max_iterations;
     let mut failures = Vec::new();
-    for method in [
-        Method::Nlst(NlstSettings::default()),
-        Method::Nlst(NlstSettings::plus()),
+    let before = before_refinement(name);
+    for (method, before) in [
+        (Method::Nlst(NlstSettings::default()), before.0),
+        (Method::Nlst(NlstSettings::plus()), before.1),
     ] {
         let r = run(&scene, name, method);
         let (mismatch, p99) = compare(&scene, &r, truth);
+        let evals = r.render.stats("", 0.0).sdf_evals_per_pixel_mean;
         eprintln!(
-            "{name} at the default settings, {}: mismatch {:.3} %, p99 {:.2e} of the diagonal, {:.3} S evals/pixel, {} fold-over pixels",
+            "{name} at the default settings, {}: mismatch {:.3} %, p99 {:.2e} of the diagonal, {evals:.3} S evals/pixel (before {before:.3}, {:+.1} %), {} fold-over pixels",
             method.name(),
             mismatch * 100.0,
             p99,
-            r.render.stats("", 0.0).sdf_evals_per_pixel_mean,
+            100.0 * (evals / before - 1.0),
             r.fold_over_pixels
         );
+        if evals > 1.2 * before {
+            failures.push(format!(
+                "{}: {evals:.3} S evals/pixel, more than 1.2 × {before:.3}",
+                method.name()
+            ));
+        }
         if mismatch > 0.001 {
             failures.push(format!(
                 "{}: hit/miss differs on {:.3} % of pixels (limit 0.1 %)",
@@ -121,6 +131,19 @@ fn check_default_settings(name: &str, truth: &MethodRender) {
         "{name} at the default settings: {}",
         failures.join("; ")
     );
+}
+
+/// Mean S evaluations per pixel of `nlst` and `nlst-plus` at the default settings without hit
+/// refinement: commit 81f2501 (the last one without it), same scenes, size and settings.
+fn before_refinement(name: &str) -> (f64, f64) {
+    match name {
+        "twisted-bar" => (1.210, 1.210),
+        "bent-bar" => (0.599, 0.599),
+        "creature-grab" => (2.044, 2.044),
+        "creature-ffd" => (2.018, 2.018),
+        "arm-skin" => (0.731, 0.733),
+        other => panic!("no figures before refinement for {other}"),
+    }
 }
 
 #[test]

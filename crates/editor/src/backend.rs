@@ -136,7 +136,11 @@ pub fn render_still(
     antialiased(
         scene,
         samples,
-        |s| render(gpu, s, method, curve, weights, &still),
+        |s, mask| {
+            // The CPU tracers trace only the pixels the samples are read for.
+            still.trace_only(mask.cloned());
+            render(gpu, s, method, curve, weights, &still)
+        },
         |e| {
             matches!(
                 e.downcast_ref::<TraceError>(),

@@ -9,9 +9,12 @@
 //! finishes it ([`RenderControl::charge`]); a render that passes its allowance stops as a cancelled
 //! one does, and the caller reports [`RenderControl::over_budget`] as an error (see
 //! `docs/limits.md`).
+//!
+//! And it may say which pixels are wanted at all ([`PixelMask`]): the sample render of an
+//! antialiased still traces only the samples of the pixels that use them.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// Most tracing work a render may do for each pixel it traces, in the units of
 /// [`crate::hull::point_cost`] (one interpreter instruction at one point): 20 M a pixel, 5.1 G
@@ -26,6 +29,48 @@ pub const MAX_TRACE_WORK_PER_PIXEL: u64 = 20_000_000;
 /// Work charged for each evaluation of the field on top of the interpreter's own count: the
 /// step, bound and interval bookkeeping around it, in the same units.
 pub(crate) const STEP_OVERHEAD: u64 = 8;
+
+/// The pixels of a render that are wanted, in cells of `per_cell × per_cell` pixels: a render
+/// of `cells_wide · per_cell` pixels a row traces pixel (i, j) when its cell
+/// (i / per_cell, j / per_cell) is wanted, and leaves the others as misses with no work. The
+/// sample render of an antialiased still uses it: its cells are the still's pixels.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PixelMask {
+    cells_wide: u32,
+    per_cell: u32,
+    wanted: Vec<bool>,
+}
+
+impl PixelMask {
+    /// The mask whose cell (x, y) is wanted when `wanted[y · cells_wide + x]`.
+    pub fn new(cells_wide: u32, per_cell: u32, wanted: Vec<bool>) -> Self {
+        Self {
+            cells_wide,
+            per_cell: per_cell.max(1),
+            wanted,
+        }
+    }
+
+    /// Whether pixel (i, j) of the render is traced.
+    pub fn traces(&self, i: u32, j: u32) -> bool {
+        let cell =
+            (j / self.per_cell) as usize * self.cells_wide as usize + (i / self.per_cell) as usize;
+        self.wanted.get(cell).copied().unwrap_or(false)
+    }
+
+    /// Whether cell (x, y) is wanted.
+    pub fn wants(&self, x: u32, y: u32) -> bool {
+        self.wanted
+            .get(y as usize * self.cells_wide as usize + x as usize)
+            .copied()
+            .unwrap_or(false)
+    }
+
+    /// How many cells are wanted.
+    pub fn wanted_cells(&self) -> usize {
+        self.wanted.iter().filter(|&&w| w).count()
+    }
+}
 
 /// A flag another thread sets to stop a render; cheap to clone, all clones share one flag.
 #[derive(Debug, Clone, Default)]
@@ -59,6 +104,8 @@ pub struct RenderControl<'a> {
     budget: AtomicU64,
     /// Whether the budget was set once for the whole render ([`RenderControl::with_work_budget`]).
     fixed: bool,
+    /// The pixels the next render traces; `None`: all ([`RenderControl::trace_only`]).
+    mask: Mutex<Option<Arc<PixelMask>>>,
 }
 
 impl std::fmt::Debug for RenderControl<'_> {
@@ -81,7 +128,20 @@ impl<'a> RenderControl<'a> {
             work: AtomicU64::new(0),
             budget: AtomicU64::new(0),
             fixed: false,
+            mask: Mutex::new(None),
         }
+    }
+
+    /// Makes the tracers that render with this control from now on trace only the pixels of
+    /// `mask` (all of them with `None`). The CPU's plain, curved and volume tracers follow it;
+    /// the others (and the GPU) trace every pixel, which is never wrong, only dearer.
+    pub fn trace_only(&self, mask: Option<Arc<PixelMask>>) {
+        *self.mask.lock().unwrap_or_else(|e| e.into_inner()) = mask;
+    }
+
+    /// The pixels a tracer starting now traces ([`RenderControl::trace_only`]).
+    pub(crate) fn pixel_mask(&self) -> Option<Arc<PixelMask>> {
+        self.mask.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
     /// Reports nothing and is never cancelled.

@@ -7,17 +7,18 @@
 //! - **Secant steps.** With the last two samples (d₀ at the previous point, d₁ here, σ apart, in
 //!   units of the safe step d = f/L) the field falls at g = (d₀ − d₁)/σ ≤ 1 per unit of path; where
 //!   the predicted crossing d₁/g lies within d₁ + [`SECANT_REACH`] · ε, the step goes there
-//!   instead of d₁. Near the surface (d₁ < ε) with no falling slope, the step is d₁ + ε. A step
-//!   thus passes the safe one by at most 2ε, so only a feature thinner than that along the path
-//!   can be stepped over.
+//!   instead of d₁. Where the value did not fall (moving away from the surface), the step is the
+//!   safe one plus ε; near the surface (d₁ < ε) with no slope known, d₁ + ε. A step thus passes
+//!   the safe one by at most 2ε, so only a feature thinner than that along the path can be
+//!   stepped over.
 //! - **Hit.** A sample with d ≥ 0 whose predicted crossing d/g lies within τ = [`REFINE_TOLERANCE`]
-//!   · ε is the hit, moved on by d/g (the secant's prediction). A sample with d < 0 after a step,
-//!   within τ of the surface (|d| ≤ τ), is the hit too, moved back by d/g to where the secant
-//!   between it and the step's start crosses (an interpolation inside the bracket, so no solve is
-//!   needed). A first sample with d ≤ τ (the ray starts on or inside the shape) is a hit where it
+//!   · ε is the hit, moved on by d/g (the secant's prediction). A sample with d < 0 after a step
+//!   whose secant crossing lies within τ behind it (|d|/g ≤ τ) is the hit too, moved back by d/g
+//!   to where the secant between it and the step's start crosses (an interpolation inside the
+//!   bracket, so no solve is needed). A first sample with d ≤ τ (the ray starts on or inside the shape) is a hit where it
 //!   is. τ is on depth t: along a curve the callers scale it by min(1, |v|), since σ advances t by
 //!   dσ/|v|.
-//! - **Crossed.** A sample with d < −τ after a step brackets the crossing between the step's start
+//! - **Crossed.** Any other sample with d < 0 after a step brackets the crossing between the step's start
 //!   (d > 0) and here: the Illinois variant of regula falsi on the path length σ of that step,
 //!   re-integrated from the step start each time, until a sample has |d| ≤ τ (the hit) or the
 //!   bracket is τ wide (the hit is then its outside end), at most [`MAX_REFINE_STEPS`] evaluations.
@@ -50,23 +51,34 @@ pub fn step_length(d: f32, prev: Option<(f32, f32)>, near: f32, scaled: f32) -> 
             return landing;
         }
     }
-    if d < near { d + near } else { scaled }
+    if rising(d, prev) {
+        scaled + near
+    } else if d < near {
+        d + near
+    } else {
+        scaled
+    }
 }
 
 /// Whether a sample with safe step `d` is the hit, and if so how far the surface is predicted to
 /// lie ahead of it (the prediction is added to its depth; negative when the sample is past the
 /// surface), with the secant slope g from `prev` (as in [`step_length`]):
 /// - `d ≥ 0` with a falling value: the hit when the predicted crossing `d / g` lies within `tol`;
-/// - `d < 0` after a step (the value fell across the surface): the hit when `|d| ≤ tol`, at the
-///   secant's crossing `d / g` back inside the step;
+/// - `d < 0` after a step (the value fell across the surface): the hit when `|d| / g ≤ tol`, at
+///   the secant's crossing `d / g` back inside the step;
 /// - the first sample (no `prev`): the hit where it is when `d ≤ tol`, inside included;
 /// - a value that did not fall (a graze moving away): never the hit.
 pub fn remaining(d: f32, prev: Option<(f32, f32)>, tol: f32) -> Option<f32> {
     match slope(d, prev) {
-        Some(g) if d < 0.0 => (-d <= tol).then(|| d / g),
+        Some(g) if d < 0.0 => (-d <= tol * g).then(|| d / g),
         Some(g) => (d <= tol * g).then(|| d / g),
         None => (prev.is_none() && d <= tol).then_some(0.0),
     }
+}
+
+/// Whether the value did not fall over the last step (a graze moving away from the surface).
+fn rising(d: f32, prev: Option<(f32, f32)>) -> bool {
+    prev.is_some_and(|(d_prev, _)| d >= d_prev)
 }
 
 /// The secant slope (d₀ − d)/σ, at most 1, when the value fell over the last step.

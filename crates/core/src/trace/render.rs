@@ -57,6 +57,7 @@ pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
     let mut out = Render::new(w, h);
     let origin = rays.origin();
     control.meter_pixels(u64::from(w) * u64::from(h));
+    let mask = control.pixel_mask();
     out.color
         .par_chunks_mut(w as usize)
         .zip(out.depth.par_chunks_mut(w as usize))
@@ -73,6 +74,9 @@ pub fn render(job: &RenderJob<'_>, control: &RenderControl<'_>) -> Render {
             for i in 0..w as usize {
                 if control.cancelled() {
                     return;
+                }
+                if mask.as_ref().is_some_and(|m| !m.traces(i as u32, j as u32)) {
+                    continue;
                 }
                 let dir = rays.direction(i as u32, j as u32);
                 let traced = trace_pixel(

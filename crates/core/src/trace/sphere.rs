@@ -71,8 +71,8 @@ pub fn sphere_trace(
         if d < 0.0
             && let Some((t_prev, d_prev)) = prev
         {
-            // Past the surface after a step, by more than τ: bracket the crossing within that
-            // step. (A first sample inside is a hit, above.)
+            // Past the surface after a step, its secant crossing more than τ back: bracket the
+            // crossing within that step. (A first sample inside is a hit, above.)
             let b = Bracket::new(d_prev, t - t_prev, d);
             t = t_prev + b.next();
             bracket = Some((t_prev, b));

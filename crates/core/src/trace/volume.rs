@@ -370,6 +370,7 @@ pub fn render_volume(
     let mut out = Render::new(w, h);
     let origin = rays.origin();
     control.meter_pixels(u64::from(w) * u64::from(h));
+    let mask = control.pixel_mask();
     out.color
         .par_chunks_mut(w as usize)
         .zip(out.depth.par_chunks_mut(w as usize))
@@ -388,6 +389,9 @@ pub fn render_volume(
             for i in 0..w as usize {
                 if control.cancelled() {
                     return;
+                }
+                if mask.as_ref().is_some_and(|m| !m.traces(i as u32, j as u32)) {
+                    continue;
                 }
                 let dir = rays.direction(i as u32, j as u32);
                 bvh.intervals(

@@ -302,6 +302,10 @@ fn step_length(d: f32, d_prev: f32, sigma: f32, have_prev: bool, near: f32, scal
             return landing;
         }
     }
+    // `refine::rising`: moving away from the surface, the step reaches farther.
+    if have_prev && d >= d_prev {
+        return scaled + near;
+    }
     if d < near {
         return d + near;
     }
@@ -313,7 +317,7 @@ fn remaining(d: f32, d_prev: f32, sigma: f32, have_prev: bool, tol: f32) -> vec2
     let g = refine_slope(d, d_prev, sigma, have_prev);
     if g > 0.0 {
         if d < 0.0 {
-            if -d <= tol {
+            if -d <= tol * g {
                 return vec2<f32>(1.0, d / g);
             }
             return vec2<f32>(0.0);
@@ -492,8 +496,8 @@ fn trace_curve(origin: vec3<f32>, dir: vec3<f32>, t_start: f32, t_end: f32, star
                 return out;
             }
             if d < 0.0 {
-                // Past the surface after a step, by more than τ: bracket the crossing in σ of
-                // that step.
+                // Past the surface after a step, its secant crossing more than τ back: bracket
+                // the crossing in σ of that step.
                 br = Bracket(0.0, from_d, covered, d, 0, 0u);
                 sigma_here = bracket_next(br);
                 in_bracket = true;

@@ -398,8 +398,8 @@ fn trace_curve(
             if d < 0.0
                 && let Some((from, sigma)) = prev
             {
-                // Past the surface after a step, by more than τ: bracket the crossing in σ of
-                // that step.
+                // Past the surface after a step, its secant crossing more than τ back: bracket
+                // the crossing in σ of that step.
                 let b = Bracket::new(from.d, sigma, d);
                 let s = b.next();
                 crossed = sigma;

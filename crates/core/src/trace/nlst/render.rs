@@ -83,6 +83,7 @@ pub fn render_curved(
     let folds = AtomicU32::new(0);
     let origin = rays.origin();
     control.meter_pixels(u64::from(w) * u64::from(h));
+    let mask = control.pixel_mask();
     let deform_cost = deform.eval_cost();
     let curved = CurvedRays::new(
         program,
@@ -131,6 +132,9 @@ pub fn render_curved(
                         return;
                     }
                     shading_charged = shading_work;
+                    if mask.as_ref().is_some_and(|m| !m.traces(i as u32, j as u32)) {
+                        continue;
+                    }
                     let dir = rays.direction(i as u32, j as u32);
                     let traced = curved.trace(&mut field, gap_eval.as_mut(), &mut scratch, dir);
                     evals[i] += traced.evals;
