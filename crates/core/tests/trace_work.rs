@@ -6,7 +6,7 @@
 use sinew_core::live::TraceError;
 use sinew_core::scene::Scene;
 use sinew_core::trace::RenderControl;
-use sinew_core::trace::control::MAX_TRACE_WORK_PER_PIXEL;
+use sinew_core::trace::control::{MAX_TRACE_WORK_PER_PIXEL, calibration_scene};
 use sinew_core::trace::method::{
     CurveOptions, Method, RenderError, render_scene, render_scene_controlled,
 };
@@ -25,31 +25,9 @@ fn twisted_sphere(size: u32) -> Scene {
     Scene::from_ron(&text, "twisted-sphere.ron").expect("the twisted sphere is valid")
 }
 
-/// 1024 overlapping spheres (the most a scene may hold), each displaced by six octaves of
-/// noise, traced with the most iterations allowed and a tiny hit threshold: an evaluation runs
-/// about 60 k instructions and a ray a few hundred of them, 4.9 G units at 16 × 16 (7.7 s in a
-/// release build), within that image's budget of 5.1 G, while at 2 × 2 its costliest rays pass
-/// their 80 M.
+/// [`calibration_scene`] at `size × size`.
 fn costly_cluster(size: u32) -> Scene {
-    let brushes: Vec<String> = (0..1024)
-        .map(|i| {
-            let f = |k: u32| (((i * k) % 97) as f32 / 97.0 - 0.5) * 0.2;
-            format!(
-                "Brush(shape: Sphere(radius: 1.0), transform: Transform(translation: ({:?}, \
-                 {:?}, {:?})), displace: Some(Displace(amplitude: 0.3, frequency: 200.0, \
-                 octaves: 6)))",
-                f(7),
-                f(13),
-                f(29)
-            )
-        })
-        .collect();
-    let text = format!(
-        "Scene(version: 1, render: RenderSettings(width: {size}, height: {size}, \
-         max_iterations: 100000, hit_threshold: 0.001), brushes: [{}])",
-        brushes.join(", ")
-    );
-    Scene::from_ron(&text, "costly-cluster.ron").expect("the cluster is valid")
+    Scene::from_ron(&calibration_scene(size), "costly-cluster.ron").expect("the cluster is valid")
 }
 
 fn methods() -> [Method; 3] {

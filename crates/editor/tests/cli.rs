@@ -1,5 +1,6 @@
 //! The `sinew` binary as a process: exit codes and messages on stderr.
 
+use sinew_core::trace::control::calibration_scene;
 use std::process::Command;
 
 fn sinew() -> Command {
@@ -269,36 +270,12 @@ fn a_weight_solve_over_its_budget_is_refused_naming_the_resolution() {
     assert_eq!(err.matches("weight budget").count(), 1, "said once: {err}");
 }
 
-/// 1024 overlapping spheres, each displaced by six octaves of noise, with the most iterations
-/// and a tiny hit threshold: its costliest rays take tens of millions of units of tracing work,
-/// the budget being 20 M a pixel for the image as a whole (`docs/limits.md`).
-fn costly_cluster(width: u32) -> String {
-    let brushes: Vec<String> = (0..1024u32)
-        .map(|i| {
-            let f = |k: u32| (((i * k) % 97) as f32 / 97.0 - 0.5) * 0.2;
-            format!(
-                "Brush(shape: Sphere(radius: 1.0), transform: Transform(translation: ({:?}, \
-                 {:?}, {:?})), displace: Some(Displace(amplitude: 0.3, frequency: 200.0, \
-                 octaves: 6)))",
-                f(7),
-                f(13),
-                f(29)
-            )
-        })
-        .collect();
-    format!(
-        "Scene(version: 1, render: RenderSettings(width: {width}, height: {width}, \
-         max_iterations: 100000, hit_threshold: 0.001), brushes: [{}])",
-        brushes.join(", ")
-    )
-}
-
 #[test]
 fn tracing_past_its_work_budget_is_refused_and_antialiasing_gives_way_to_it() {
     let dir = temp("trace-work");
     // At 2 × 2 the costliest rays pass the image's 80 M units: refused, naming what to lower.
     let small = dir.join("cluster2.ron");
-    std::fs::write(&small, costly_cluster(2)).unwrap();
+    std::fs::write(&small, calibration_scene(2)).unwrap();
     let (ok, err) = stderr_of(&[
         "render".as_ref(),
         small.as_os_str(),
@@ -317,7 +294,7 @@ fn tracing_past_its_work_budget_is_refused_and_antialiasing_gives_way_to_it() {
     // At 4 × 4 the image fits its 320 M, its 3 × 3 samples (9 times the work) do not: the
     // image is written at its pixel centres, and the samples are said to be left out.
     let medium = dir.join("cluster4.ron");
-    std::fs::write(&medium, costly_cluster(4)).unwrap();
+    std::fs::write(&medium, calibration_scene(4)).unwrap();
     let png = dir.join("b.png");
     let (ok, err) = stderr_of(&[
         "render".as_ref(),

@@ -19,12 +19,39 @@ use std::sync::{Arc, Mutex};
 /// Most tracing work a render may do for each pixel it traces, in the units of
 /// [`crate::hull::point_cost`] (one interpreter instruction at one point): 20 M a pixel, 5.1 G
 /// for a 16 × 16 image, about 8 s of tracing on the two cores of the reference machine (the
-/// dearest 16 × 16 scene measured, 1024 spheres each displaced by six octaves of noise, charged
+/// dearest 16 × 16 scene measured, [`calibration_scene`], charged
 /// 4.9 G units and took 7.7 s), which with the hull, mesh and weight budgets keeps a 16 × 16
 /// render of any valid scene within about 10 s. The allowance is for the image as a whole, so a
 /// few slow pixels (grazing rays that take every iteration) cost nothing while the rest are
 /// cheap.
 pub const MAX_TRACE_WORK_PER_PIXEL: u64 = 20_000_000;
+
+/// The scene [`MAX_TRACE_WORK_PER_PIXEL`] is calibrated against, as RON, at `size × size`
+/// pixels: 1024 overlapping spheres (the most a scene may hold), each displaced by six octaves of
+/// noise, traced with the most iterations allowed and a tiny hit threshold. An evaluation runs
+/// about 60 k instructions and a ray a few hundred of them: 4.9 G units at 16 × 16 (7.7 s in a
+/// release build), within that image's budget of 5.1 G, while at 2 × 2 its costliest rays pass
+/// their 80 M. The tests that check the budget render it.
+pub fn calibration_scene(size: u32) -> String {
+    let brushes: Vec<String> = (0..1024u32)
+        .map(|i| {
+            let f = |k: u32| (((i * k) % 97) as f32 / 97.0 - 0.5) * 0.2;
+            format!(
+                "Brush(shape: Sphere(radius: 1.0), transform: Transform(translation: ({:?}, \
+                 {:?}, {:?})), displace: Some(Displace(amplitude: 0.3, frequency: 200.0, \
+                 octaves: 6)))",
+                f(7),
+                f(13),
+                f(29)
+            )
+        })
+        .collect();
+    format!(
+        "Scene(version: 1, render: RenderSettings(width: {size}, height: {size}, \
+         max_iterations: 100000, hit_threshold: 0.001), brushes: [{}])",
+        brushes.join(", ")
+    )
+}
 
 /// Work charged for each evaluation of the field on top of the interpreter's own count: the
 /// step, bound and interval bookkeeping around it, in the same units.
@@ -53,9 +80,7 @@ impl PixelMask {
 
     /// Whether pixel (i, j) of the render is traced.
     pub fn traces(&self, i: u32, j: u32) -> bool {
-        let cell =
-            (j / self.per_cell) as usize * self.cells_wide as usize + (i / self.per_cell) as usize;
-        self.wanted.get(cell).copied().unwrap_or(false)
+        self.wants(i / self.per_cell, j / self.per_cell)
     }
 
     /// Whether cell (x, y) is wanted.
