@@ -18,7 +18,7 @@ const LIMIT: Duration = Duration::from_secs(180);
 
 #[test]
 fn a_killed_editor_leaves_a_recovery_file_that_the_next_start_offers_and_loads() {
-    let xvfb = xvfb::Xvfb::start(400);
+    let xvfb = xvfb::Xvfb::start();
     let dir = std::env::temp_dir().join(format!("sinew-kill-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();

@@ -13,7 +13,7 @@ const LIMIT: Duration = Duration::from_secs(180);
 
 #[test]
 fn the_editor_opens_a_window_draws_the_default_scene_and_quits_cleanly() {
-    let xvfb = xvfb::Xvfb::start(0);
+    let xvfb = xvfb::Xvfb::start();
     let display = xvfb.display.clone();
 
     // eframe keeps its state under XDG_DATA_HOME: a fresh folder, so the run starts clean.

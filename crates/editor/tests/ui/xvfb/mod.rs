@@ -1,8 +1,7 @@
 //! An X server of its own for a test that opens real windows (scripts/test installs `xvfb`).
 
-use std::path::Path;
+use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
 
 /// A running Xvfb on a display number of its own, so parallel test runs do not meet; killed
 /// when dropped.
@@ -13,33 +12,42 @@ pub struct Xvfb {
 }
 
 impl Xvfb {
-    /// Starts Xvfb on display `100 + offset + pid % 800` and waits for its socket.
-    pub fn start(offset: u32) -> Self {
-        let number = 100 + offset + std::process::id() % 800;
-        let display = format!(":{number}");
-        let child = Command::new("Xvfb")
+    /// Starts Xvfb on a free display and waits until it accepts connections: with `-displayfd`
+    /// the server picks the display itself and writes its number to standard output once it is
+    /// ready, so neither a stale socket of an earlier server nor one still starting up can be
+    /// mistaken for it.
+    pub fn start() -> Self {
+        let mut child = Command::new("Xvfb")
             .args([
-                display.as_str(),
+                "-displayfd",
+                "1",
                 "-screen",
                 "0",
                 "1024x768x24",
                 "-nolisten",
                 "tcp",
             ])
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("Xvfb must be installed to run the window tests (scripts/test installs xvfb)");
-        let socket = format!("/tmp/.X11-unix/X{number}");
-        let started = Instant::now();
-        while !Path::new(&socket).exists() {
-            assert!(
-                started.elapsed() < Duration::from_secs(20),
-                "Xvfb did not open {display} within 20 s"
-            );
-            std::thread::sleep(Duration::from_millis(50));
+        let mut line = String::new();
+        BufReader::new(
+            child
+                .stdout
+                .take()
+                .expect("Xvfb's standard output is piped"),
+        )
+        .read_line(&mut line)
+        .expect("Xvfb's display number can be read");
+        let number: u32 = line.trim().parse().unwrap_or_else(|_| {
+            let status = child.try_wait().ok().flatten();
+            panic!("Xvfb did not start (it wrote {line:?}; exit status {status:?})")
+        });
+        Self {
+            child,
+            display: format!(":{number}"),
         }
-        Self { child, display }
     }
 }
 
